@@ -1,0 +1,75 @@
+cmake_minimum_required(VERSION 3.20)
+project(hexapilot VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+# Options. A local `pip install .` is built for this machine (-march=native); set
+# HEXAPILOT_NATIVE=OFF for a portable wheel (-O3 stays: it recovers most of the gap).
+option(HEXAPILOT_NATIVE "Optimise for the building machine (-march=native)" ON)
+option(HEXAPILOT_PYTHON "Build the pybind11 extension hexapilot._core" OFF)
+option(HEXAPILOT_TESTS "Build the C++ unit tests (GoogleTest, ctest)" OFF)
+option(HEXAPILOT_BENCH "Build the C++ microbenchmarks (Google Benchmark)" OFF)
+option(HEXAPILOT_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+
+# The core: Eigen and the standard library only, no Python.
+add_library(hexapilot_core STATIC
+  cpp/src/params.cpp
+  cpp/src/kinematics.cpp
+  cpp/src/dynamics.cpp
+  )
+target_include_directories(hexapilot_core PUBLIC cpp/include)
+target_link_libraries(hexapilot_core PUBLIC Eigen3::Eigen Threads::Threads)
+# -Wno-maybe-uninitialized: GCC 12 false positives inside its own AVX-512 intrinsics headers.
+target_compile_options(hexapilot_core PRIVATE -Wall -Wextra -Wpedantic -Werror -Wno-maybe-uninitialized)
+if(CMAKE_BUILD_TYPE STREQUAL "Release")
+  target_compile_options(hexapilot_core PUBLIC -O3)
+endif()
+if(HEXAPILOT_NATIVE)
+  # -mvzeroupper guards libm calls against the AVX/SSE transition penalty (PERFORMANCE.md).
+  target_compile_options(hexapilot_core PUBLIC -march=native -mvzeroupper)
+endif()
+if(HEXAPILOT_SANITIZE)
+  target_compile_options(hexapilot_core PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  target_link_options(hexapilot_core PUBLIC -fsanitize=address,undefined)
+endif()
+
+if(HEXAPILOT_PYTHON)
+  find_package(Python REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG REQUIRED)
+  pybind11_add_module(_core
+    cpp/bindings/module.cpp
+    cpp/bindings/bind_platform.cpp)
+  target_link_libraries(_core PRIVATE hexapilot_core)
+  target_compile_definitions(_core PRIVATE HEXAPILOT_VERSION="${SKBUILD_PROJECT_VERSION}")
+  install(TARGETS _core DESTINATION hexapilot)
+endif()
+
+if(HEXAPILOT_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_executable(hexapilot_tests
+    tests/cpp/test_kinematics.cpp
+    tests/cpp/test_dynamics.cpp
+    tests/cpp/test_loop.cpp)
+  target_link_libraries(hexapilot_tests PRIVATE hexapilot_core GTest::gtest_main)
+  include(GoogleTest)
+  gtest_discover_tests(hexapilot_tests DISCOVERY_TIMEOUT 60)
+endif()
+
+if(HEXAPILOT_BENCH)
+  find_package(benchmark REQUIRED)
+  add_executable(bench_core bench/bench_core.cpp)
+  target_link_libraries(bench_core PRIVATE hexapilot_core benchmark::benchmark)
+  if(HEXAPILOT_TESTS)
+    # Run briefly under ctest so the benchmark cannot rot.
+    add_test(NAME bench_core_smoke COMMAND bench_core --benchmark_min_time=0.01s)
+  endif()
+endif()

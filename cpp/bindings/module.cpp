@@ -1,0 +1,77 @@
+// The extension module hexapilot._core: only the module definition and the exception types.
+#include "common.hpp"
+
+#include <cmath>
+
+namespace hexapilot::bindings {
+
+Errors& errors() {
+  static Errors e;
+  return e;
+}
+
+void raise(const py::object& type, const std::string& message, double condition) {
+  py::object exc = type(message);
+  if (condition >= 0.0) exc.attr("condition") = condition;
+  PyErr_SetObject(type.ptr(), exc.ptr());
+  throw py::error_already_set();
+}
+
+py::array_t<double> as_array(const py::handle& obj, const char* name, std::initializer_list<py::ssize_t> shape) {
+  py::array arr;
+  try {
+    arr = py::array::ensure(obj, py::array::forcecast);
+  } catch (...) {
+  }
+  if (!arr || !(py::isinstance<py::array_t<double>>(arr) || arr.dtype().kind() == 'f' ||
+                arr.dtype().kind() == 'i' || arr.dtype().kind() == 'u' || arr.dtype().kind() == 'b'))
+    throw py::type_error(std::string(name) + " must be an array of numbers, got " +
+                         std::string(py::str(py::type::of(obj).attr("__name__"))));
+  py::array_t<double, py::array::c_style | py::array::forcecast> a(arr);
+  std::vector<py::ssize_t> want(shape);
+  bool ok = a.ndim() == static_cast<py::ssize_t>(want.size());
+  for (size_t i = 0; ok && i < want.size(); ++i) ok = a.shape(i) == want[i];
+  if (!ok) {
+    std::string w = "(", got = "(";
+    for (size_t i = 0; i < want.size(); ++i) w += std::to_string(want[i]) + (i + 1 < want.size() ? ", " : want.size() == 1 ? ",)" : ")");
+    for (py::ssize_t i = 0; i < a.ndim(); ++i) got += std::to_string(a.shape(i)) + (i + 1 < a.ndim() ? ", " : a.ndim() == 1 ? ",)" : ")");
+    if (a.ndim() == 0) got = "()";
+    throw py::value_error(std::string(name) + " must have shape " + w + ", got shape " + got);
+  }
+  const double* d = a.data();
+  for (py::ssize_t i = 0; i < a.size(); ++i)
+    if (!std::isfinite(d[i]))
+      throw py::value_error(std::string(name) + " has a non-finite entry at flat index " + std::to_string(i));
+  return a;
+}
+
+}  // namespace hexapilot::bindings
+
+PYBIND11_MODULE(_core, m) {
+  namespace py = pybind11;
+  using namespace hexapilot::bindings;
+  m.doc() = "hexapilot's C++ core: kinematics, reduced dynamics and the closed loop of a 6-RSU platform";
+#ifdef HEXAPILOT_VERSION
+  m.attr("__version__") = HEXAPILOT_VERSION;
+#endif
+  py::object value_error = py::reinterpret_borrow<py::object>(PyExc_ValueError);
+  py::object type_ctor = py::reinterpret_borrow<py::object>(reinterpret_cast<PyObject*>(&PyType_Type));
+  auto make = [&](const char* name, const char* doc) {
+    py::dict ns;
+    ns["__doc__"] = doc;
+    ns["__module__"] = "hexapilot";
+    py::object t = type_ctor(name, py::make_tuple(value_error), ns);
+    m.attr(name) = t;
+    return t;
+  };
+  errors().workspace = make("WorkspaceError",
+                            "A pose outside the workspace: the message names the leg(s) and by how much the loop fails to close.");
+  errors().singular = make("SingularConfigurationError",
+                           "A configuration where A_vn or Bbar is (nearly) singular; .condition holds the condition number.");
+  errors().forward_kinematics = make("ForwardKinematicsError",
+                                     "Forward kinematics did not converge (or converged to another assembly mode).");
+  init_platform(m);
+#ifdef HEXAPILOT_WITH_LOOP
+  init_loop(m);
+#endif
+}

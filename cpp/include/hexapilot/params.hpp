@@ -1,0 +1,87 @@
+// The mechanism's parameters (../shared/MECHANISM.md) and the validated Platform that holds them.
+//
+// Params is plain data: its default member values ARE the reference mechanism, the single source
+// of truth that Python reads through the bindings. Platform validates a Params once, when it is
+// made or changed, and precomputes what the hot path needs; the hot path never validates.
+#pragma once
+
+#include <array>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "hexapilot/types.hpp"
+
+namespace hexapilot {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+
+struct Params {
+  // Base revolute joints b_n in the inertial frame [m] (radius 0.20 m, polar angles below, z = 0).
+  std::array<Vec3, kLegs> base_joints;
+  // alpha_n: polar angle of crank n's revolute joint (Eq. 11); the crank swings in the vertical
+  // plane through the base centre, R_n = Rz(alpha_n) Ry(beta_n) (Eq. 2) [rad].
+  std::array<double, kLegs> crank_axis_angles;
+  // Platform joints p_n in the platform's body frame [m] (radius 0.15 m, z_p = 0).
+  std::array<Vec3, kLegs> platform_joints;
+
+  double crank_length = 0.18;   // l, bottom link (Table II) [m]
+  double crank_mass = 0.039;    // m, bottom link (Table II) [kg]
+  double crank_com = 0.09;      // centre of mass along the crank's x axis from its joint: l/2 [m]
+  Vec3 crank_inertia;           // principal inertia about the COM, link frame: diag(0, ml^2/12, ml^2/12) [kg m^2]
+
+  double rod_length = 0.30;     // l', upper link (Table II) [m]
+  double rod_mass = 0.065;      // m', upper link (Table II) [kg]
+  double rod_com = 0.15;        // centre of mass along the rod's x axis from the crank tip: l'/2 [m]
+  Vec3 rod_inertia;             // principal inertia about the COM, link frame: diag(0, m'l'^2/12, m'l'^2/12) [kg m^2]
+
+  double platform_mass = 1.5;   // m_p (Table II) [kg]
+  Vec3 platform_com = Vec3::Zero();  // centre of mass in the body frame [m]
+  Mat3 platform_inertia;        // inertia about the COM, body frame (Eq. A6): diag(m r^2/4, m r^2/4, m r^2/2), r = 0.15 m [kg m^2]
+
+  double gravity = 9.81;        // g, along -Z [m/s^2]
+  Vec6 home_pose;               // u0 = [0, 0, 0.346, 0, 0, 0] [m, rad]
+
+  // Numerical setting, not physics: a configuration whose leg block A_vn or whose Bbar (angle
+  // columns scaled by the platform radius) has a condition number above this is singular.
+  double condition_limit = 1e6;
+
+  Params();  // the reference mechanism of MECHANISM.md
+};
+
+// The names of Params' fields, in declaration order (Python uses them for TOML and attributes).
+const std::vector<std::string>& parameter_names();
+
+// Raised for parameters that cannot describe a working mechanism; the message names the field.
+class InvalidParameter : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+// Platform joints' radius: the length scale that turns angles into metres (cost weights, Bbar
+// conditioning). Mean distance of p_n from the platform centre [m].
+double platform_radius(const Params& p);
+
+class Platform {
+ public:
+  Platform() : Platform(Params()) {}
+  explicit Platform(const Params& params);  // validates; throws InvalidParameter
+  static Platform reference() { return Platform(Params()); }
+
+  const Params& params() const { return params_; }
+  void set_params(const Params& params);  // validates first; unchanged on error
+
+  // Precomputed per leg: e_r = [cos alpha, sin alpha, 0], the crank axis a_y = [-sin alpha, cos alpha, 0].
+  const Vec3& radial(int n) const { return radial_[n]; }
+  const Vec3& crank_axis(int n) const { return crank_axis_[n]; }
+  double radius() const { return radius_; }
+
+ private:
+  void validate_and_precompute();
+  Params params_;
+  std::array<Vec3, kLegs> radial_, crank_axis_;
+  double radius_ = 0.15;
+};
+
+}  // namespace hexapilot

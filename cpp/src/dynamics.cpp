@@ -1,0 +1,229 @@
+#include "hexapilot/dynamics.hpp"
+
+#include <Eigen/SVD>
+#include <cmath>
+
+namespace hexapilot {
+
+namespace {
+
+const Vec3 kEz(0.0, 0.0, 1.0);
+
+// Inertia of a body about its COM in the inertial frame, from principal moments in its frame.
+Mat3 world_inertia(const Vec3& x, const Vec3& y, const Vec3& z, const Vec3& principal) {
+  return principal[0] * x * x.transpose() + principal[1] * y * y.transpose() +
+         principal[2] * z * z.transpose();
+}
+
+// Inertial angular velocity of the platform and its velocity-product derivative (E_dot a_dot),
+// with E's columns e_y, Ry e_x, Ry Rx e_z (Eq. A5).
+void platform_angular(const Configuration& config, const Vec6& u_dot, Vec3& omega, Vec3& alpha0) {
+  const Vec3 e0 = config.E.col(0), e1 = config.E.col(1), e2 = config.E.col(2);
+  const double td = u_dot[3], fd = u_dot[4], pd = u_dot[5];
+  omega = td * e0 + fd * e1 + pd * e2;
+  alpha0 = fd * (td * e0).cross(e1) + pd * (td * e0 + fd * e1).cross(e2);
+}
+
+// Leg angular velocities: the crank's w_c = beta_dot y_n and the rod's w_r, and the rod's
+// velocity-product angular acceleration alpha_r0 (joint axes turning with the chain).
+struct LegRates {
+  Vec3 w_c, w_r, alpha_r0;
+};
+LegRates leg_rates(const LegState& leg, const Vec3& rates) {
+  LegRates r;
+  r.w_c = rates[0] * leg.y_n;
+  r.w_r = r.w_c + rates[1] * leg.z_n + rates[2] * leg.y_r;
+  r.alpha_r0 = rates[1] * r.w_c.cross(leg.z_n) + rates[2] * (r.w_c + rates[1] * leg.z_n).cross(leg.y_r);
+  return r;
+}
+
+// Inverse of A_vn = [k0 k1 k2] in closed form (rows are cross products over the determinant),
+// and its Frobenius condition number.
+void invert3(const Mat3& A, Mat3& A_inv, double& condition) {
+  const Vec3 k0 = A.col(0), k1 = A.col(1), k2 = A.col(2);
+  const Vec3 r0 = k1.cross(k2), r1 = k2.cross(k0), r2 = k0.cross(k1);
+  const double det = k0.dot(r0);
+  A_inv.row(0) = r0.transpose() / det;
+  A_inv.row(1) = r1.transpose() / det;
+  A_inv.row(2) = r2.transpose() / det;
+  condition = A.norm() * A_inv.norm();
+  if (!std::isfinite(condition)) condition = INFINITY;
+}
+
+}  // namespace
+
+Vec6 task_scaling(const Platform& platform) {
+  Vec6 D;
+  const double r = platform.radius();
+  D << 1.0, 1.0, 1.0, 1.0 / r, 1.0 / r, 1.0 / r;
+  return D;
+}
+
+void platform_block(const Platform& platform, const Configuration& config, const Vec6& u_dot,
+                    Mat6& M_p, Vec6& h_p) {
+  const Params& p = platform.params();
+  const double m = p.platform_mass, g = p.gravity;
+  Vec3 omega, alpha0;
+  platform_angular(config, u_dot, omega, alpha0);
+  // COM c = R_p c_p: v = r_dot + w x c, so J_v = [I, -[c]x E], J_w = [0, E].
+  const Vec3 c = config.R_p * p.platform_com;
+  const Mat3 I_w = config.R_p * p.platform_inertia * config.R_p.transpose();
+  const Mat3 Jv_ang = -skew(c) * config.E;
+  const Vec3 a0 = alpha0.cross(c) + omega.cross(omega.cross(c));
+  // M_p = m J_v^T J_v + J_w^T I J_w.
+  M_p.topLeftCorner<3, 3>() = m * Mat3::Identity();
+  M_p.topRightCorner<3, 3>() = m * Jv_ang;
+  M_p.bottomLeftCorner<3, 3>() = m * Jv_ang.transpose();
+  M_p.bottomRightCorner<3, 3>() =
+      m * Jv_ang.transpose() * Jv_ang + config.E.transpose() * I_w * config.E;
+  // h_p = J_v^T m (a_0 + g e_z) + J_w^T (I alpha_0 + w x I w).
+  const Vec3 f = m * (a0 + g * kEz);
+  const Vec3 t = I_w * alpha0 + omega.cross(I_w * omega);
+  h_p.head<3>() = f;
+  h_p.tail<3>() = Jv_ang.transpose() * f + config.E.transpose() * t;
+}
+
+void leg_block(const Platform& platform, const Configuration& config, int n, const Vec3& rates,
+               Mat3& M_n, Vec3& h_n) {
+  const Params& p = platform.params();
+  const LegState& leg = config.legs[n];
+  const double g = p.gravity;
+  const LegRates w = leg_rates(leg, rates);
+
+  // Crank: a fixed-axis rotation about y_n (a principal axis), COM at crank_com along x_n.
+  const double kc = p.crank_com / p.crank_length;
+  M_n.setZero();
+  M_n(0, 0) = p.crank_inertia[1] + p.crank_mass * p.crank_com * p.crank_com;
+  h_n.setZero();
+  h_n[0] = p.crank_mass * g * (leg.y_n.cross(kc * leg.crank)).z();
+
+  // Rod: COM at crank tip + k rod; J_v columns are joint axis x (lever to the COM).
+  const double mr = p.rod_mass;
+  const Vec3 lever = (p.rod_com / p.rod_length) * leg.rod;
+  Mat3 Jv, Jw;
+  Jv.col(0) = leg.y_n.cross(leg.crank + lever);
+  Jv.col(1) = leg.z_n.cross(lever);
+  Jv.col(2) = leg.y_r.cross(lever);
+  Jw.col(0) = leg.y_n;
+  Jw.col(1) = leg.z_n;
+  Jw.col(2) = leg.y_r;
+  const Vec3 x_r = leg.rod / p.rod_length;
+  const Mat3 I_w = world_inertia(x_r, leg.y_r, x_r.cross(leg.y_r), p.rod_inertia);
+  M_n.noalias() += mr * Jv.transpose() * Jv + Jw.transpose() * I_w * Jw;
+  // Velocity-product accelerations of the rod's COM and of its rotation.
+  const Vec3 a0 = w.w_c.cross(w.w_c.cross(leg.crank)) + w.alpha_r0.cross(lever) +
+                  w.w_r.cross(w.w_r.cross(lever));
+  const Vec3 Iw = I_w * w.w_r;
+  h_n.noalias() += Jv.transpose() * (mr * (a0 + g * kEz)) +
+                   Jw.transpose() * (I_w * w.alpha_r0 + w.w_r.cross(Iw));
+}
+
+Vec3 constraint_bias(const Configuration& config, int n, const Vec6& u_dot, const Vec3& rates) {
+  const LegState& leg = config.legs[n];
+  Vec3 omega, alpha0;
+  platform_angular(config, u_dot, omega, alpha0);
+  const LegRates w = leg_rates(leg, rates);
+  // f = P - S: P_ddot and S_ddot at q_ddot = 0 (rotating lever arms only).
+  const Vec3 P0 = alpha0.cross(leg.P_rel) + omega.cross(omega.cross(leg.P_rel));
+  const Vec3 S0 = w.w_c.cross(w.w_c.cross(leg.crank)) + w.alpha_r0.cross(leg.rod) +
+                  w.w_r.cross(w.w_r.cross(leg.rod));
+  return P0 - S0;
+}
+
+bool reduced_dynamics(const Platform& platform, const Configuration& config, const Vec6& u_dot,
+                      ReducedDynamics& out) {
+  const double limit = platform.params().condition_limit;
+  platform_block(platform, config, u_dot, out.M_p, out.h_p);
+  out.Mbar = out.M_p;
+  out.hbar = out.h_p;
+  out.leg_condition = 0.0;
+  out.worst_leg = 0;
+  bool ok = true;
+  Mat36 A_un;
+  Mat3 A_vn, A_vn_inv;
+  for (int n = 0; n < kLegs; ++n) {
+    LegDynamics& L = out.legs[n];
+    leg_jacobian(config, n, A_un, A_vn);
+    invert3(A_vn, A_vn_inv, L.condition);
+    if (L.condition > out.leg_condition) {
+      out.leg_condition = L.condition;
+      out.worst_leg = n;
+    }
+    if (!(L.condition <= limit)) ok = false;
+    // Eq. 20: V_n_dot = J_n u_dot; V_n_ddot = J_n u_ddot + c_n.
+    L.J.noalias() = -A_vn_inv * A_un;
+    L.rates.noalias() = L.J * u_dot;
+    L.bias.noalias() = -A_vn_inv * constraint_bias(config, n, u_dot, L.rates);
+    leg_block(platform, config, n, L.rates, L.M, L.h);
+    // Eq. 24, leg by leg: Mbar += J^T M J, hbar += J^T (h + M c).
+    const Mat36 MJ = L.M * L.J;
+    out.Mbar.noalias() += L.J.transpose() * MJ;
+    out.hbar.noalias() += L.J.transpose() * (L.h + L.M * L.bias);
+    // Bbar = J_beta^T: column n is the beta row of J_n.
+    out.Bbar.col(n) = L.J.row(0).transpose();
+  }
+  return ok;
+}
+
+void full_dynamics(const Platform& platform, const Configuration& config, const Vec24& q_dot,
+                   FullDynamics& out) {
+  out.M.setZero();
+  out.h.setZero();
+  out.B.setZero();
+  const Vec6 u_dot = q_dot.head<6>();
+  Mat6 M_p;
+  Vec6 h_p;
+  platform_block(platform, config, u_dot, M_p, h_p);
+  out.M.topLeftCorner<6, 6>() = M_p;
+  out.h.head<6>() = h_p;
+  Mat3 M_n;
+  Vec3 h_n;
+  for (int n = 0; n < kLegs; ++n) {
+    const int idx[3] = {6 + n, 12 + n, 18 + n};
+    const Vec3 rates(q_dot[idx[0]], q_dot[idx[1]], q_dot[idx[2]]);
+    leg_block(platform, config, n, rates, M_n, h_n);
+    for (int i = 0; i < 3; ++i) {
+      out.h[idx[i]] = h_n[i];
+      for (int j = 0; j < 3; ++j) out.M(idx[i], idx[j]) = M_n(i, j);
+    }
+    out.B(6 + n, n) = 1.0;  // Eq. A7: tau_n acts on beta_n
+    out.A_dot_q_dot.segment<3>(3 * n) = constraint_bias(config, n, u_dot, rates);
+  }
+}
+
+Energy energy(const Platform& platform, const Configuration& config, const Vec6& u_dot) {
+  const Params& p = platform.params();
+  Energy e;
+  Mat6 M_p;
+  Vec6 h_p;
+  platform_block(platform, config, u_dot, M_p, h_p);
+  e.kinetic = 0.5 * u_dot.dot(M_p * u_dot);
+  e.potential = p.platform_mass * (config.u[2] + (config.R_p * p.platform_com).z());
+  Mat36 A_un;
+  Mat3 A_vn, A_vn_inv, M_n;
+  Vec3 h_n;
+  double cond;
+  for (int n = 0; n < kLegs; ++n) {
+    const LegState& leg = config.legs[n];
+    leg_jacobian(config, n, A_un, A_vn);
+    invert3(A_vn, A_vn_inv, cond);
+    const Vec3 rates = -A_vn_inv * (A_un * u_dot);
+    leg_block(platform, config, n, rates, M_n, h_n);
+    e.kinetic += 0.5 * rates.dot(M_n * rates);
+    const double zb = p.base_joints[n].z();
+    e.potential += p.crank_mass * (zb + (p.crank_com / p.crank_length) * leg.crank.z());
+    e.potential += p.rod_mass * (zb + leg.crank.z() + (p.rod_com / p.rod_length) * leg.rod.z());
+  }
+  e.potential *= p.gravity;
+  return e;
+}
+
+double bbar_condition(const Platform& platform, const Mat6& Bbar) {
+  const Mat6 scaled = task_scaling(platform).asDiagonal() * Bbar;
+  Eigen::JacobiSVD<Mat6> svd(scaled);
+  const Vec6 s = svd.singularValues();
+  const double c = s[0] / s[5];
+  return std::isfinite(c) ? c : INFINITY;
+}
+
+}  // namespace hexapilot

@@ -1,0 +1,250 @@
+#include "hexapilot/kinematics.hpp"
+
+#include <Eigen/LU>
+#include <cmath>
+#include <cstdio>
+
+namespace hexapilot {
+
+namespace {
+
+const Vec3 kEz(0.0, 0.0, 1.0);
+
+// Fill the leg's frame vectors from cos/sin of (beta, gamma, lambda) and the crank and rod
+// vectors. x_n = R_n e_x = cb e_r - sb e_z, z_n = R_n e_z = sb e_r + cb e_z, y_n = a_y.
+void leg_axes(const Vec3& e_r, const Vec3& a_y, double crank_length, LegState& leg) {
+  const Vec3 x_n = leg.cb * e_r - leg.sb * kEz;
+  leg.crank = crank_length * x_n;
+  leg.y_n = a_y;
+  leg.z_n = leg.sb * e_r + leg.cb * kEz;
+  leg.y_r = -leg.sg * x_n + leg.cg * a_y;  // R_n Rz(gamma) e_y
+}
+
+}  // namespace
+
+std::string WorkspaceFailure::message() const {
+  std::string out;
+  char buf[160];
+  for (int i = 0; i < n_failed; ++i) {
+    std::snprintf(buf, sizeof buf, "%sleg %d: the platform joint is out of reach; the rod would need to be %.6g m %s",
+                  i ? "; " : "", legs[i] + 1, std::fabs(gap[i]), gap[i] > 0 ? "longer" : "shorter");
+    out += buf;
+  }
+  return out;
+}
+
+void platform_rotation(const Vec6& u, Mat3& R_p, Mat3& E) {
+  const double ct = std::cos(u[3]), st = std::sin(u[3]);
+  const double cf = std::cos(u[4]), sf = std::sin(u[4]);
+  const double cp = std::cos(u[5]), sp = std::sin(u[5]);
+  // Ry(theta) Rx(phi), then times Rz(psi) (Eq. 1).
+  Mat3 RyRx;
+  RyRx << ct, st * sf, st * cf, 0.0, cf, -sf, -st, ct * sf, ct * cf;
+  R_p.col(0) = cp * RyRx.col(0) + sp * RyRx.col(1);
+  R_p.col(1) = -sp * RyRx.col(0) + cp * RyRx.col(1);
+  R_p.col(2) = RyRx.col(2);
+  // omega = theta_dot e_y + phi_dot Ry e_x + psi_dot Ry Rx e_z.
+  E.col(0) = Vec3(0.0, 1.0, 0.0);
+  E.col(1) = Vec3(ct, 0.0, -st);
+  E.col(2) = RyRx.col(2);
+}
+
+bool inverse_kinematics(const Platform& platform, const Vec6& u, Configuration& config,
+                        WorkspaceFailure* failure) {
+  const Params& p = platform.params();
+  const double l = p.crank_length, lr = p.rod_length;
+  config.u = u;
+  platform_rotation(u, config.R_p, config.E);
+  const Vec3 r_p = u.head<3>();
+  bool ok = true;
+  if (failure) failure->n_failed = 0;
+  for (int n = 0; n < kLegs; ++n) {
+    LegState& leg = config.legs[n];
+    const Vec3& e_r = platform.radial(n);
+    const Vec3& a_y = platform.crank_axis(n);
+    // d = r_p + R_p p_n - b_n: base joint to platform joint (Eq. 10).
+    leg.P_rel = config.R_p * p.platform_joints[n];
+    const Vec3 d = r_p + leg.P_rel - p.base_joints[n];
+    // a cos(beta) + b sin(beta) = K: the rod's length condition |d - l x_n| = l'.
+    const double a = d.dot(e_r), b = -d.z();
+    const double rho2 = a * a + b * b;
+    const double K = (d.squaredNorm() + l * l - lr * lr) / (2.0 * l);
+    const double disc = rho2 - K * K;
+    if (!(disc >= 0.0) || !(rho2 > 0.0)) {
+      ok = false;
+      if (failure) {
+        // Reach of the crank tip circle from the platform joint: [d_min, d_max].
+        const double rho = std::sqrt(rho2), dd = d.squaredNorm() + l * l;
+        const double d_min = std::sqrt(std::fmax(dd - 2.0 * l * rho, 0.0));
+        const double d_max = std::sqrt(dd + 2.0 * l * rho);
+        const int i = failure->n_failed++;
+        failure->legs[i] = n;
+        failure->gap[i] = (lr < d_min) ? d_min - lr : d_max - lr;
+        if (!std::isfinite(failure->gap[i])) failure->gap[i] = NAN;
+      }
+      continue;
+    }
+    // beta = atan2(b, a) + acos(K / rho), its cos and sin without trig calls.
+    const double s = std::sqrt(disc);
+    leg.cb = (a * K - b * s) / rho2;
+    leg.sb = (b * K + a * s) / rho2;
+    leg.cg = 1.0;
+    leg.sg = 0.0;
+    leg_axes(e_r, a_y, l, leg);
+    leg.rod = d - leg.crank;
+    leg.chain = d;
+    // w = R_n^T rod / l' = [cg cl, sg cl, -sl] (Eqs. 13-14).
+    const Vec3 x_n = leg.crank / l;
+    const double wx = x_n.dot(leg.rod) / lr, wy = a_y.dot(leg.rod) / lr, wz = leg.z_n.dot(leg.rod) / lr;
+    leg.cl = std::sqrt(wx * wx + wy * wy);
+    leg.sl = -wz;
+    if (leg.cl > 0.0) {
+      leg.cg = wx / leg.cl;
+      leg.sg = wy / leg.cl;
+    }
+    leg.y_r = -leg.sg * x_n + leg.cg * a_y;
+  }
+  return ok;
+}
+
+Vec24 coordinates(const Configuration& config) {
+  Vec24 q;
+  q.head<6>() = config.u;
+  for (int n = 0; n < kLegs; ++n) {
+    const LegState& leg = config.legs[n];
+    q[6 + n] = std::atan2(leg.sb, leg.cb);
+    q[12 + n] = std::atan2(leg.sg, leg.cg);
+    q[18 + n] = std::atan2(leg.sl, leg.cl);
+  }
+  return q;
+}
+
+void configuration_from_coordinates(const Platform& platform, const Vec24& q, Configuration& config) {
+  const Params& p = platform.params();
+  config.u = q.head<6>();
+  platform_rotation(config.u, config.R_p, config.E);
+  for (int n = 0; n < kLegs; ++n) {
+    LegState& leg = config.legs[n];
+    leg.cb = std::cos(q[6 + n]);
+    leg.sb = std::sin(q[6 + n]);
+    leg.cg = std::cos(q[12 + n]);
+    leg.sg = std::sin(q[12 + n]);
+    leg.cl = std::cos(q[18 + n]);
+    leg.sl = std::sin(q[18 + n]);
+    leg.P_rel = config.R_p * p.platform_joints[n];
+    const Vec3& e_r = platform.radial(n);
+    const Vec3& a_y = platform.crank_axis(n);
+    leg_axes(e_r, a_y, p.crank_length, leg);
+    // rod = l' R_n Rz(gamma) Ry(lambda) e_x = l' (cg cl x_n + sg cl a_y - sl z_n).
+    const Vec3 x_n = leg.crank / p.crank_length;
+    leg.rod = p.rod_length * (leg.cg * leg.cl * x_n + leg.sg * leg.cl * a_y - leg.sl * leg.z_n);
+    leg.chain = leg.crank + leg.rod;
+  }
+}
+
+Vec18 loop_closure(const Platform& platform, const Configuration& config) {
+  const Params& p = platform.params();
+  Vec18 f;
+  const Vec3 r_p = config.u.head<3>();
+  for (int n = 0; n < kLegs; ++n) {
+    const LegState& leg = config.legs[n];
+    f.segment<3>(3 * n) = r_p + leg.P_rel - p.base_joints[n] - leg.chain;
+  }
+  return f;
+}
+
+void leg_jacobian(const Configuration& config, int n, Mat36& A_un, Mat3& A_vn) {
+  const LegState& leg = config.legs[n];
+  // df_n/du = [I, -[R_p p_n]x E]: the platform joint moves with the platform (Eq. 18).
+  A_un.leftCols<3>().setIdentity();
+  A_un.rightCols<3>() = -skew(leg.P_rel) * config.E;
+  // df_n/dV_n: each joint rate turns the rest of the chain about its axis.
+  A_vn.col(0) = -leg.y_n.cross(leg.chain);
+  A_vn.col(1) = -leg.z_n.cross(leg.rod);
+  A_vn.col(2) = -leg.y_r.cross(leg.rod);
+}
+
+Mat18x24 constraint_jacobian(const Configuration& config) {
+  Mat18x24 A = Mat18x24::Zero();
+  Mat36 A_un;
+  Mat3 A_vn;
+  for (int n = 0; n < kLegs; ++n) {
+    leg_jacobian(config, n, A_un, A_vn);
+    A.block<3, 6>(3 * n, 0) = A_un;
+    A.block<3, 1>(3 * n, 6 + n) = A_vn.col(0);
+    A.block<3, 1>(3 * n, 12 + n) = A_vn.col(1);
+    A.block<3, 1>(3 * n, 18 + n) = A_vn.col(2);
+  }
+  return A;
+}
+
+ForwardKinematicsResult forward_kinematics(const Platform& platform, const Vec6& beta,
+                                           const Vec6& guess, int max_iterations, double tolerance) {
+  using Mat18 = Eigen::Matrix<double, 18, 18>;
+  ForwardKinematicsResult res;
+  // Start from the guess (or the home pose if the guess is not reachable): x = (u, gamma, lambda).
+  Configuration config;
+  Vec6 start = guess;
+  if (!inverse_kinematics(platform, start, config)) {
+    start = platform.params().home_pose;
+    inverse_kinematics(platform, start, config);
+  }
+  Vec24 q = coordinates(config);
+  q.segment<6>(6) = beta;
+  Mat18 J;
+  Mat36 A_un;
+  Mat3 A_vn;
+  for (res.iterations = 0; res.iterations <= max_iterations; ++res.iterations) {
+    configuration_from_coordinates(platform, q, config);
+    const Vec18 f = loop_closure(platform, config);
+    res.residual = f.cwiseAbs().maxCoeff();
+    if (!std::isfinite(res.residual)) break;
+    if (res.residual < tolerance) {
+      res.converged = true;
+      break;
+    }
+    if (res.iterations == max_iterations) break;
+    // Newton step with the Jacobian [A_u A_v2] of Eq. 19 (beta held fixed).
+    J.setZero();
+    for (int n = 0; n < kLegs; ++n) {
+      leg_jacobian(config, n, A_un, A_vn);
+      J.block<3, 6>(3 * n, 0) = A_un;
+      J.block<3, 1>(3 * n, 6 + n) = A_vn.col(1);
+      J.block<3, 1>(3 * n, 12 + n) = A_vn.col(2);
+    }
+    Eigen::PartialPivLU<Mat18> lu(J);
+    const Vec18 dx = lu.solve(f);
+    q.head<6>() -= dx.head<6>();
+    q.segment<12>(12) -= dx.tail<12>();
+  }
+  res.u = q.head<6>();
+  if (!res.converged) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "forward kinematics did not converge in %d Newton iterations (loop-closure residual %.3g m); "
+                  "the crank angles may be outside the workspace, or give a better guess",
+                  max_iterations, res.residual);
+    res.message = buf;
+    return res;
+  }
+  // The Newton solution must be the one the closed-form IK branch gives back.
+  WorkspaceFailure wf;
+  if (!inverse_kinematics(platform, res.u, config, &wf)) {
+    res.converged = false;
+    res.message = "forward kinematics converged to a pose outside the IK branch: " + wf.message();
+    return res;
+  }
+  const Vec6 beta_back = coordinates(config).segment<6>(6);
+  const double mismatch = (beta_back - beta).cwiseAbs().maxCoeff();
+  if (!(mismatch < 1e-8)) {
+    res.converged = false;
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "forward kinematics converged to another assembly mode (crank angles differ by %.3g rad); "
+                  "give a guess closer to the expected pose", mismatch);
+    res.message = buf;
+  }
+  return res;
+}
+
+}  // namespace hexapilot
