@@ -24,7 +24,11 @@ add_library(hexapilot_core STATIC
   cpp/src/params.cpp
   cpp/src/kinematics.cpp
   cpp/src/dynamics.cpp
-  )
+  cpp/src/trajectory.cpp
+  cpp/src/control.cpp
+  cpp/src/pilot.cpp
+  cpp/src/loop.cpp
+  cpp/src/batch.cpp)
 target_include_directories(hexapilot_core PUBLIC cpp/include)
 target_link_libraries(hexapilot_core PUBLIC Eigen3::Eigen Threads::Threads)
 # -Wno-maybe-uninitialized: GCC 12 false positives inside its own AVX-512 intrinsics headers.
@@ -46,7 +50,8 @@ if(HEXAPILOT_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
   pybind11_add_module(_core
     cpp/bindings/module.cpp
-    cpp/bindings/bind_platform.cpp)
+    cpp/bindings/bind_platform.cpp
+    cpp/bindings/bind_loop.cpp)
   target_link_libraries(_core PRIVATE hexapilot_core)
   target_compile_definitions(_core PRIVATE HEXAPILOT_VERSION="${SKBUILD_PROJECT_VERSION}")
   install(TARGETS _core DESTINATION hexapilot)

@@ -71,7 +71,5 @@ PYBIND11_MODULE(_core, m) {
   errors().forward_kinematics = make("ForwardKinematicsError",
                                      "Forward kinematics did not converge (or converged to another assembly mode).");
   init_platform(m);
-#ifdef HEXAPILOT_WITH_LOOP
   init_loop(m);
-#endif
 }

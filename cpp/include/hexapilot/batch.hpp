@@ -1,0 +1,21 @@
+// Batch evaluation: N gain vectors on one scenario, on a pool of threads. Each run is
+// independent and deterministic, so the results do not depend on the number of threads.
+#pragma once
+
+#include <vector>
+
+#include "hexapilot/loop.hpp"
+
+namespace hexapilot {
+
+struct BatchResult {
+  std::vector<Metrics> runs;  // one per gene row
+};
+
+// genes: N rows of gene_count(kind) values, row-major. Every row is validated first
+// (InvalidParameter naming the row and the gene). threads <= 0: all hardware threads.
+BatchResult simulate_batch(const Platform& plant, const Platform& model, ControllerKind kind,
+                           const Trajectory& trajectory, const double* genes, int n_rows,
+                           const LoopSettings& settings, int threads = 0);
+
+}  // namespace hexapilot

@@ -1,0 +1,49 @@
+// Desired motions u_d(t) with analytic first and second derivatives: the paper's paths 1-3
+// (Eqs. 41-43), the step and the twist of MECHANISM.md, and tabulated manoeuvres (a piecewise
+// cubic through sampled poses, e.g. recorded aircraft motion).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "hexapilot/types.hpp"
+
+namespace hexapilot {
+
+struct Desired {
+  Vec6 u, u_dot, u_ddot;  // u_d, u_d_dot, u_d_ddot [m, rad and their rates]
+};
+
+enum class TrajectoryKind { path1, path2, path3, step, twist, tabulated };
+
+class Trajectory {
+ public:
+  // A named scenario about `home` (default: MECHANISM.md's u0). `amplitude` and `frequency`
+  // [rad/s] < 0 take the scenario's defaults: path1 0.1 m, path2 0.01 m, path3 pi/36 rad,
+  // step 0.05 m, twist 0.2 rad; frequency pi rad/s. Throws std::invalid_argument for unknown names.
+  static Trajectory named(const std::string& name, const Vec6& home, double amplitude = -1.0,
+                          double frequency = -1.0);
+  // A piecewise cubic: on [breaks[k], breaks[k+1]] axis i is
+  // sum_j coefficients[(k * 4 + j) * 6 + i] (t - breaks[k])^(3 - j) (scipy's PPoly layout).
+  // Before breaks[0] and after the last break the pose is held (zero rates).
+  static Trajectory piecewise_cubic(std::vector<double> breaks, std::vector<double> coefficients);
+
+  void evaluate(double t, Desired& d) const;
+  TrajectoryKind kind() const { return kind_; }
+  const std::string& name() const { return name_; }
+  double default_t_span() const;  // 4 s for the paths and the twist, 2 s for the step
+  double amplitude() const { return amplitude_; }
+  double frequency() const { return frequency_; }
+  const Vec6& home() const { return home_; }
+  const std::vector<double>& breaks() const { return breaks_; }
+  const std::vector<double>& coefficients() const { return coefficients_; }
+
+ private:
+  TrajectoryKind kind_ = TrajectoryKind::path1;
+  std::string name_ = "path1";
+  Vec6 home_ = Vec6::Zero();
+  double amplitude_ = 0.1, frequency_ = 3.14159265358979323846;
+  std::vector<double> breaks_, coefficients_;
+};
+
+}  // namespace hexapilot

@@ -1,0 +1,52 @@
+#include "hexapilot/batch.hpp"
+
+#include <atomic>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+namespace hexapilot {
+
+BatchResult simulate_batch(const Platform& plant, const Platform& model, ControllerKind kind,
+                           const Trajectory& trajectory, const double* genes, int n_rows,
+                           const LoopSettings& settings, int threads) {
+  validate_settings(settings);
+  const int G = gene_count(kind);
+  std::vector<Controller> controllers;
+  controllers.reserve(n_rows);
+  for (int i = 0; i < n_rows; ++i)
+    controllers.emplace_back(model, [&] {
+      const Gains g = gains_from_genes(kind, genes + static_cast<size_t>(i) * G);
+      validate_gains(g, "genes[" + std::to_string(i) + "]: ");
+      return g;
+    }());
+
+  BatchResult out;
+  out.runs.resize(n_rows);
+  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  threads = std::max(1, std::min(threads, n_rows));
+  // Work sharing by an atomic index: which thread runs a row changes, its result does not.
+  std::atomic<int> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto worker = [&] {
+    try {
+      for (int i; (i = next.fetch_add(1)) < n_rows;)
+        out.runs[i] = run_loop(plant, controllers[i], trajectory, settings);
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (!error) error = std::current_exception();
+    }
+  };
+  if (threads == 1) {
+    worker();
+  } else {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+    for (auto& th : pool) th.join();
+  }
+  if (error) std::rethrow_exception(error);
+  return out;
+}
+
+}  // namespace hexapilot

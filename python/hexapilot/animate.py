@@ -1,0 +1,87 @@
+"""The platform and its legs along a run, for drawing: geometry here, pictures in plots.py.
+
+For a pose u the dependent coordinates come from ``q = platform.inverse_kinematics(u)``;
+then, per leg n (MECHANISM.md):
+
+- base joint b_n = ``platform.base_joints[n]``;
+- crank tip b_n + l [cos(alpha_n) cos(beta_n), sin(alpha_n) cos(beta_n), -sin(beta_n)]
+  (R_n = Rz(alpha_n) Ry(beta_n) applied to r_n = [l, 0, 0], Eq. 2);
+- platform joint r_p + R_p p_n with R_p = Ry(theta) Rx(phi) Rz(psi) (Eq. 1).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["platform_rotation", "geometry", "frame_indices", "snapshot_times", "write_animation"]
+
+
+def platform_rotation(theta: float, phi: float, psi: float) -> np.ndarray:
+    """R_p = Ry(theta) Rx(phi) Rz(psi) (the paper's Eq. 1), (3, 3)."""
+    ct, st = np.cos(theta), np.sin(theta)
+    cf, sf = np.cos(phi), np.sin(phi)
+    cs, ss = np.cos(psi), np.sin(psi)
+    ry = np.array([[ct, 0, st], [0, 1, 0], [-st, 0, ct]])
+    rx = np.array([[1, 0, 0], [0, cf, -sf], [0, sf, cf]])
+    rz = np.array([[cs, -ss, 0], [ss, cs, 0], [0, 0, 1]])
+    return ry @ rx @ rz
+
+
+def geometry(platform, u) -> dict:
+    """Points to draw for pose ``u`` (6,): base joints, crank tips, platform joints (6, 3) m,
+    the platform centre (3,) and its body x axis (3,), and the crank angles beta (6,) rad."""
+    u = np.asarray(u, dtype=float)
+    q = platform.inverse_kinematics(u)
+    beta = q[6:12]
+    b = np.asarray(platform.base_joints, float)
+    alpha = np.asarray(platform.crank_axis_angles, float)
+    l = float(platform.crank_length)
+    tips = b + l * np.c_[np.cos(alpha) * np.cos(beta), np.sin(alpha) * np.cos(beta), -np.sin(beta)]
+    R = platform_rotation(*u[3:6])
+    p = np.asarray(platform.platform_joints, float)
+    top = u[:3] + p @ R.T
+    return {"base": b, "crank_tips": tips, "platform": top, "center": u[:3].copy(),
+            "x_axis": R[:, 0].copy(), "beta": beta}
+
+
+def snapshot_times(trajectory_name: str | None, t_end: float, n: int = 9) -> np.ndarray:
+    """Times of the Fig. 4-like snapshots: for the twist (psi = 0.2 sin(pi t)) frames 1-5 go
+    from rest to the peak twist (t = 0 .. 0.5 s) and 6-9 back (0.625 .. 1 s); for any other
+    run, n frames evenly spread over the run."""
+    if trajectory_name == "twist" and t_end >= 1.0:
+        return np.linspace(0.0, 1.0, n)
+    return np.linspace(0.0, t_end, n)
+
+
+def frame_indices(t: np.ndarray, times: Sequence[float]) -> np.ndarray:
+    """Indices of the samples of ``t`` nearest to ``times``."""
+    t = np.asarray(t, float)
+    return np.array([int(np.argmin(np.abs(t - x))) for x in times])
+
+
+def write_animation(platform, result, out_dir: str | Path, *, trajectory_name: str | None = None,
+                    n_snapshots: int = 9, gif_frames: int = 60, fps: int = 15,
+                    meta: Mapping | None = None, title: str = "",
+                    prefix: str = "") -> dict[str, Path]:
+    """Write ``snapshots.png`` (a grid of ``n_snapshots`` frames) and ``animation.gif``
+    (``gif_frames`` frames spread over the run) of ``result`` (a simulate result) into
+    ``out_dir``. The poses drawn are the plant's, ``result.u``. Returns the paths."""
+    from hexapilot import plots
+
+    out_dir = Path(out_dir)
+    t = np.asarray(result.t, float)
+    times = snapshot_times(trajectory_name, float(t[-1]), n_snapshots)
+    idx = frame_indices(t, times)
+    geoms = [geometry(platform, result.u[i]) for i in idx]
+    labels = [f"psi = {np.degrees(result.u[i, 5]):.1f} deg" for i in idx] \
+        if trajectory_name == "twist" else None
+    fig = plots.plot_snapshots(geoms, t[idx], title=title, labels=labels)
+    snap = plots.save_figure(fig, out_dir / f"{prefix}snapshots.png", meta)
+    gidx = np.unique(np.linspace(0, len(t) - 1, max(2, gif_frames)).round().astype(int))
+    ggeoms = [geometry(platform, result.u[i]) for i in gidx]
+    gif = plots.animate_platform(ggeoms, t[gidx], out_dir / f"{prefix}animation.gif", fps=fps,
+                                 title=title, meta=meta)
+    return {"snapshots": snap, "animation": gif}

@@ -1,0 +1,362 @@
+"""Figures: the only module of hexapilot that imports matplotlib (Agg backend).
+
+Compute first, plot second: every function takes result objects (anything with the
+attributes of ``hp.simulate``'s result: ``t``, ``u``, ``u_dot``, ``u_d``, ``u_d_dot``, ``e``,
+``tau``, ``status``) or plain arrays, draws a figure and returns it; ``save_figure`` writes
+it as PNG with the run's metadata (seed, hexapilot version, parameters) in the PNG's text
+chunks. Angles are drawn in degrees (the edge); everything arrives in SI radians.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.animation import PillowWriter  # noqa: E402
+from matplotlib.colors import LogNorm  # noqa: E402
+
+__all__ = [
+    "animate_platform",
+    "plot_cost_landscape",
+    "plot_error",
+    "plot_logbook",
+    "plot_pose",
+    "plot_response",
+    "plot_simulation",
+    "plot_snapshots",
+    "plot_work_energy",
+    "save_figure",
+]
+
+AXIS_LABELS = ("x", "y", "z", r"$\theta$ (pitch)", r"$\phi$ (roll)", r"$\psi$ (yaw)")
+_COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+
+
+def _deg(a: np.ndarray) -> np.ndarray:
+    """Copy of an (n, 6) pose-like array with the three angle columns in degrees."""
+    out = np.array(a, dtype=float, copy=True)
+    out[:, 3:] = np.degrees(out[:, 3:])
+    return out
+
+
+def save_figure(fig, path: str | Path, meta: Mapping | None = None, dpi: int = 120) -> Path:
+    """Save ``fig`` as PNG with ``meta`` (JSON) in its Description text chunk; close it."""
+    path = Path(path)
+    md = {"Software": "hexapilot"}
+    if meta:
+        md["Description"] = json.dumps(meta, default=str, sort_keys=True)
+        if "hexapilot_version" in meta:
+            md["Software"] = f"hexapilot {meta['hexapilot_version']}"
+    fig.savefig(path, dpi=dpi, metadata=md)
+    plt.close(fig)
+    return path
+
+
+def _status_note(label: str, res) -> str:
+    st = getattr(res, "status", "ok")
+    if st == "ok":
+        return label
+    ft = getattr(res, "failure_time", float("nan"))
+    return f"{label} [{st} at t = {ft:.3f} s]"
+
+
+def plot_pose(results: Mapping[str, object], title: str = "", desired: bool = True):
+    """Pose against desired pose (the paper's Figs. 6-8): six panels, x, y, z in m and
+    theta, phi, psi in degrees; one line per labelled result, the desired motion dashed."""
+    fig, axes = plt.subplots(2, 3, figsize=(12, 6), sharex=True)
+    first = next(iter(results.values()))
+    for i, ax in enumerate(axes.flat):
+        if desired:
+            ax.plot(first.t, _deg(first.u_d)[:, i], "k--", lw=1.2, label="desired")
+        for j, (label, res) in enumerate(results.items()):
+            ax.plot(res.t, _deg(res.u)[:, i], color=_COLORS[j % len(_COLORS)], lw=1.0,
+                    label=_status_note(label, res))
+        ax.set_title(AXIS_LABELS[i])
+        ax.set_ylabel("m" if i < 3 else "deg")
+        ax.grid(alpha=0.3)
+        ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3), useOffset=False)
+    for ax in axes[1]:
+        ax.set_xlabel("t (s)")
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def plot_error(results: Mapping[str, object], title: str = ""):
+    """Tracking error e = u_d - u (the paper's Fig. 9): position (mm) and rotation (deg)."""
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    styles = ("-", "--", ":")
+    for j, (label, res) in enumerate(results.items()):
+        e = _deg(res.e)
+        for i in range(3):
+            axes[0].plot(res.t, 1e3 * e[:, i], styles[i], color=_COLORS[j % len(_COLORS)],
+                         lw=1.0, label=f"{label}: e_{'xyz'[i]}")
+            axes[1].plot(res.t, e[:, 3 + i], styles[i], color=_COLORS[j % len(_COLORS)],
+                         lw=1.0, label=f"{label}: e_{('theta', 'phi', 'psi')[i]}")
+    axes[0].set_ylabel("position error (mm)")
+    axes[1].set_ylabel("rotation error (deg)")
+    axes[1].set_xlabel("t (s)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, ncol=2)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def plot_response(results: Mapping[str, object], title: str = "", desired: bool = True,
+                  notes: Sequence[str] = ()):
+    """Position, rotation and velocity (the paper's Figs. 10-12): three rows; per result the
+    z position, the largest-moving angle and the z velocity, plus the rest faintly.
+
+    Row 1: x, y, z (m); row 2: theta, phi, psi (deg); row 3: translational velocity (m/s).
+    """
+    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    first = next(iter(results.values()))
+    if desired:
+        ud = _deg(first.u_d)
+        axes[0].plot(first.t, ud[:, 2], "k--", lw=1.2, label="desired z")
+        axes[1].plot(first.t, ud[:, 3], "k--", lw=1.2, label="desired angles")
+        axes[2].plot(first.t, first.u_d_dot[:, 2], "k--", lw=1.2, label="desired z velocity")
+    for j, (label, res) in enumerate(results.items()):
+        c = _COLORS[j % len(_COLORS)]
+        u, v = _deg(res.u), np.asarray(res.u_dot)
+        name = _status_note(label, res)
+        axes[0].plot(res.t, u[:, 2], color=c, lw=1.0, label=f"{name}: z")
+        axes[0].plot(res.t, u[:, 0], ":", color=c, lw=0.8, label=f"{label}: x")
+        axes[0].plot(res.t, u[:, 1], "-.", color=c, lw=0.8, label=f"{label}: y")
+        for i, ls in zip(range(3, 6), ("-", ":", "-.")):
+            axes[1].plot(res.t, u[:, i], ls, color=c, lw=0.9,
+                         label=f"{label}: {('theta', 'phi', 'psi')[i - 3]}")
+        axes[2].plot(res.t, v[:, 2], color=c, lw=1.0, label=f"{label}: z velocity")
+        axes[2].plot(res.t, v[:, 0], ":", color=c, lw=0.8, label=f"{label}: x velocity")
+        axes[2].plot(res.t, v[:, 1], "-.", color=c, lw=0.8, label=f"{label}: y velocity")
+    axes[0].set_ylabel("position (m)")
+    axes[1].set_ylabel("rotation (deg)")
+    axes[2].set_ylabel("velocity (m/s)")
+    axes[2].set_xlabel("t (s)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, ncol=3)
+    if notes:
+        axes[0].text(0.01, 0.02, "\n".join(notes), transform=axes[0].transAxes, fontsize=8,
+                     va="bottom", bbox=dict(facecolor="white", alpha=0.8, lw=0))
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def plot_simulation(res, title: str = ""):
+    """One run (``hexapilot simulate``): pose against desired, the error, the torques."""
+    fig, axes = plt.subplots(3, 2, figsize=(12, 9), sharex=True)
+    u, ud, e = _deg(res.u), _deg(res.u_d), _deg(res.e)
+    for i in range(3):
+        axes[0, 0].plot(res.t, u[:, i], color=_COLORS[i], label="xyz"[i])
+        axes[0, 0].plot(res.t, ud[:, i], "--", color=_COLORS[i], lw=0.8)
+        axes[0, 1].plot(res.t, u[:, 3 + i], color=_COLORS[i],
+                        label=("theta", "phi", "psi")[i])
+        axes[0, 1].plot(res.t, ud[:, 3 + i], "--", color=_COLORS[i], lw=0.8)
+        axes[1, 0].plot(res.t, 1e3 * e[:, i], color=_COLORS[i], label="e_" + "xyz"[i])
+        axes[1, 1].plot(res.t, e[:, 3 + i], color=_COLORS[i],
+                        label="e_" + ("theta", "phi", "psi")[i])
+    for n in range(6):
+        ax = axes[2, 0] if n < 3 else axes[2, 1]
+        ax.plot(res.t, res.tau[:, n], lw=0.9, label=f"tau_{n + 1}")
+    axes[0, 0].set_ylabel("position (m), desired dashed")
+    axes[0, 1].set_ylabel("rotation (deg), desired dashed")
+    axes[1, 0].set_ylabel("position error (mm)")
+    axes[1, 1].set_ylabel("rotation error (deg)")
+    axes[2, 0].set_ylabel("crank torque (N m)")
+    axes[2, 1].set_ylabel("crank torque (N m)")
+    for ax in axes.flat:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, ncol=3)
+    for ax in axes[2]:
+        ax.set_xlabel("t (s)")
+    fig.suptitle(_status_note(title, res))
+    fig.tight_layout()
+    return fig
+
+
+def plot_work_energy(t, work, energy, title: str = ""):
+    """Work of the actuators against total energy (the paper's Fig. 3).
+
+    ``work`` is W(t) = int tau . beta_dot dt; ``energy`` is (T + U) - (T0 + U0) (J).
+    The lower panel shows their difference.
+    """
+    t, work, energy = (np.asarray(x, float) for x in (t, work, energy))
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True,
+                             gridspec_kw={"height_ratios": [3, 1]})
+    axes[0].plot(t, energy, lw=2.0, label="total energy (T + U) - (T0 + U0)")
+    axes[0].plot(t, work, "--", lw=1.2, label=r"work $\int \tau \cdot \dot\beta\, dt$")
+    axes[0].set_ylabel("J")
+    axes[0].legend()
+    axes[1].plot(t, work - energy, color="C3", lw=1.0)
+    axes[1].set_ylabel("W - dE (J)")
+    axes[1].set_xlabel("t (s)")
+    axes[1].ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def plot_cost_landscape(kp, kv, cost, best=None, title: str = "", marks: Mapping | None = None):
+    """A 2-D slice of the cost over (k_p, k_v) for one axis (log colour scale).
+
+    Parameters
+    ----------
+    kp : (n_p,) array, kv : (n_v,) array
+        Grid values of the axis' gains.
+    cost : (n_v, n_p) array
+        Cost at each (kv[i], kp[j]); inf where the run failed (drawn white).
+    best : (kp, kv) or None
+        A point to mark (e.g. the tuned gains).
+    marks : {label: (kp, kv)}
+        More points to mark.
+    """
+    kp, kv, cost = np.asarray(kp, float), np.asarray(kv, float), np.asarray(cost, float)
+    fig, ax = plt.subplots(figsize=(7.5, 6))
+    finite = np.isfinite(cost) & (cost > 0)
+    c = np.where(finite, cost, np.nan)
+    if finite.any():
+        lo, hi = np.nanmin(c), np.nanmax(c)
+        norm = LogNorm(vmin=lo, vmax=max(hi, lo * 1.0001))
+        m = ax.pcolormesh(kp, kv, c, shading="nearest", norm=norm, cmap="viridis")
+        fig.colorbar(m, ax=ax, label="cost F (Eq. 39)")
+        if hi > lo * 1.0001:
+            levels = np.geomspace(lo, hi, 12)
+            ax.contour(kp, kv, c, levels=levels, colors="w", linewidths=0.5, alpha=0.6)
+        # Where the cost is within 5% of the slice's minimum: how flat the valley is.
+        ax.contour(kp, kv, np.where(finite, cost, np.inf) <= 1.05 * lo, levels=[0.5],
+                   colors="r", linewidths=1.2)
+        ax.plot([], [], "r-", label="within 5% of the minimum")
+    for label, (p, v) in (marks or {}).items():
+        ax.plot(p, v, "o", ms=7, mfc="none", mew=1.5, label=label)
+    if best is not None:
+        ax.plot(*best, "r*", ms=12, label="tuned")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("$k_p$ (1/s$^2$)")
+    ax.set_ylabel("$k_v$ (1/s)")
+    ax.legend(fontsize=8, loc="lower right")
+    ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def plot_logbook(rows: Sequence[Mapping], title: str = ""):
+    """Convergence of a tuning run: best (min) and mean cost per generation.
+
+    ``rows`` are dicts with ``gen`` and ``min`` (and optionally ``avg``, ``nevals``).
+    """
+    gen = np.array([float(r["gen"]) for r in rows])
+    fig, ax = plt.subplots(figsize=(7, 4))
+    best = np.array([float(r["min"]) for r in rows])
+    ax.plot(gen, np.minimum.accumulate(best), "o-", ms=3, label="best so far")
+    if rows and "avg" in rows[0]:
+        avg = np.array([float(r["avg"]) for r in rows])
+        avg = np.where(np.isfinite(avg), avg, np.nan)
+        ax.plot(gen, avg, ".-", ms=3, alpha=0.7, label="population mean (finite)")
+    ax.set_yscale("log")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("cost F")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend()
+    ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+# --- the 3D view of the mechanism (geometry from hexapilot.animate) --------------------------
+
+
+def _draw_frame(ax, g: Mapping, limits, title: str = ""):
+    """Draw one configuration: base and platform polygons, cranks and rods."""
+    ax.cla()
+    base, tips, top = g["base"], g["crank_tips"], g["platform"]
+    cyc = np.r_[np.arange(6), 0]
+    ax.plot(*base[cyc].T, color="0.4", lw=1.5)
+    ax.plot(*top[cyc].T, color="C0", lw=2.0)
+    ax.add_collection3d(_poly(top, "C0"))
+    for n in range(6):
+        ax.plot(*np.c_[base[n], tips[n]], color="C3", lw=2.5)   # crank
+        ax.plot(*np.c_[tips[n], top[n]], color="C2", lw=1.5)    # rod
+    ax.scatter(*base.T, color="k", s=8)
+    ax.scatter(*tips.T, color="C3", s=8)
+    # The platform's body x axis, to see the twist.
+    c, x = g["center"], g["x_axis"]
+    ax.plot(*np.c_[c, c + 0.1 * x], color="k", lw=1.2)
+    (x0, x1), (y0, y1), (z0, z1) = limits
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_zlim(z0, z1)
+    ax.set_box_aspect((x1 - x0, y1 - y0, z1 - z0))
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_zticks([])
+    ax.view_init(elev=22, azim=-60)
+    if title:
+        ax.set_title(title, fontsize=9)
+
+
+def _poly(points, color):
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    return Poly3DCollection([points], facecolor=color, alpha=0.25, edgecolor="none")
+
+
+def _limits(geoms: Sequence[Mapping]):
+    pts = np.concatenate([np.concatenate([g["base"], g["crank_tips"], g["platform"]])
+                          for g in geoms])
+    lo, hi = pts.min(0), pts.max(0)
+    pad = 0.02
+    return tuple((lo[i] - pad, hi[i] + pad) for i in range(3))
+
+
+def plot_snapshots(geoms: Sequence[Mapping], times: Sequence[float], title: str = "",
+                   labels: Sequence[str] | None = None):
+    """A grid of 3D snapshots (the paper's Fig. 4: 9 frames, 1-5 one phase, 6-9 its reverse).
+
+    ``geoms`` are dicts from :func:`hexapilot.animate.geometry` (``base``, ``crank_tips``,
+    ``platform``: (6, 3) m; ``center``, ``x_axis``: (3,)).
+    """
+    n = len(geoms)
+    cols = 3 if n <= 9 else 4
+    rows = int(np.ceil(n / cols))
+    fig = plt.figure(figsize=(3.6 * cols, 3.4 * rows))
+    lim = _limits(geoms)
+    for k, (g, t) in enumerate(zip(geoms, times)):
+        ax = fig.add_subplot(rows, cols, k + 1, projection="3d")
+        lab = labels[k] if labels else ""
+        _draw_frame(ax, g, lim, f"{k + 1}: t = {t:.3f} s {lab}".strip())
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def animate_platform(geoms: Sequence[Mapping], times: Sequence[float], path: str | Path,
+                     fps: int = 20, title: str = "", meta: Mapping | None = None) -> Path:
+    """Write an animated GIF (PillowWriter) of the platform along a run."""
+    path = Path(path)
+    fig = plt.figure(figsize=(5, 5))
+    ax = fig.add_subplot(111, projection="3d")
+    lim = _limits(geoms)
+    md = {"Software": "hexapilot"}
+    if meta:
+        md["Comment"] = json.dumps(meta, default=str, sort_keys=True)
+    writer = PillowWriter(fps=fps, metadata=md)
+    with writer.saving(fig, str(path), dpi=80):
+        for g, t in zip(geoms, times):
+            _draw_frame(ax, g, lim, f"{title}  t = {t:.2f} s".strip())
+            writer.grab_frame()
+    plt.close(fig)
+    return path
