@@ -66,7 +66,15 @@ if(HEXAPILOT_TESTS)
     tests/cpp/test_loop.cpp)
   target_link_libraries(hexapilot_tests PRIVATE hexapilot_core GTest::gtest_main)
   include(GoogleTest)
-  gtest_discover_tests(hexapilot_tests DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(hexapilot_tests DISCOVERY_TIMEOUT 120)
+  # The allocation test counts every malloc of its process (not under the sanitizers, which
+  # own malloc themselves).
+  if(NOT HEXAPILOT_SANITIZE)
+    add_executable(hexapilot_alloc_tests tests/cpp/test_alloc.cpp)
+    target_link_libraries(hexapilot_alloc_tests PRIVATE hexapilot_core GTest::gtest_main
+                          -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
+    gtest_discover_tests(hexapilot_alloc_tests DISCOVERY_TIMEOUT 120)
+  endif()
 endif()
 
 if(HEXAPILOT_BENCH)
@@ -75,6 +83,6 @@ if(HEXAPILOT_BENCH)
   target_link_libraries(bench_core PRIVATE hexapilot_core benchmark::benchmark)
   if(HEXAPILOT_TESTS)
     # Run briefly under ctest so the benchmark cannot rot.
-    add_test(NAME bench_core_smoke COMMAND bench_core --benchmark_min_time=0.01s)
+    add_test(NAME bench_core_smoke COMMAND bench_core --benchmark_min_time=0.01)
   endif()
 endif()

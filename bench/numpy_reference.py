@@ -393,11 +393,7 @@ def _full_model(params: Params, q: np.ndarray, q_dot: np.ndarray, fr: _Frames | 
     Jv_r[:, :, 1] = _cross(fr.z_n, s_r)
     Jv_r[:, :, 2] = _cross(fr.k_n, s_r)
     Ir_w = fr.Rr @ (params.rod_inertia[:, None] * np.swapaxes(fr.Rr, 1, 2))
-    a_r = (
-        _cross(w_c, _cross(w_c, fr.crank))
-        + _cross(alpha_r, s_r)
-        + _cross(w_r, _cross(w_r, s_r))
-    )
+    a_r = _cross(w_c, _cross(w_c, fr.crank)) + _cross(alpha_r, s_r) + _cross(w_r, _cross(w_r, s_r))
     mr = params.rod_mass
     M_leg = mr * np.einsum("nij,nik->njk", Jv_r, Jv_r) + np.einsum(
         "nij,nik,nkl->njl", axes, Ir_w, axes
@@ -590,7 +586,10 @@ def simulate_ctc(
         u_dot = np.zeros(6)
     else:
         u, u_dot = (np.array(x, dtype=float) for x in start)
-    out = {k: np.empty((n + 1, 6)) for k in ("u", "u_dot", "u_ddot", "u_d", "u_d_dot", "u_d_ddot", "tau")}
+    out = {
+        k: np.empty((n + 1, 6))
+        for k in ("u", "u_dot", "u_ddot", "u_d", "u_d_dot", "u_d_ddot", "tau")
+    }
     t = dt * np.arange(n + 1)
 
     def accel(x_u, x_ud, tau):
@@ -657,9 +656,11 @@ def main() -> None:
     res = simulate_ctc(params, kv, kp, t_span=0.5)
     elapsed = time.perf_counter() - t0
     n = len(res["t"]) - 1
-    print(f"path1, 0.5 s, dt = 1 ms: cost = {res['cost']:.6e}, "
-          f"max |e_z| = {np.max(np.abs(res['u_d'][:, 2] - res['u'][:, 2])):.3e} m, "
-          f"{n / elapsed:.0f} steps/s")
+    print(
+        f"path1, 0.5 s, dt = 1 ms: cost = {res['cost']:.6e}, "
+        f"max |e_z| = {np.max(np.abs(res['u_d'][:, 2] - res['u'][:, 2])):.3e} m, "
+        f"{n / elapsed:.0f} steps/s"
+    )
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 #include "hexapilot/dynamics.hpp"
 
+#include <Eigen/LU>
 #include <Eigen/SVD>
 #include <cmath>
 
@@ -8,12 +9,6 @@ namespace hexapilot {
 namespace {
 
 const Vec3 kEz(0.0, 0.0, 1.0);
-
-// Inertia of a body about its COM in the inertial frame, from principal moments in its frame.
-Mat3 world_inertia(const Vec3& x, const Vec3& y, const Vec3& z, const Vec3& principal) {
-  return principal[0] * x * x.transpose() + principal[1] * y * y.transpose() +
-         principal[2] * z * z.transpose();
-}
 
 // Inertial angular velocity of the platform and its velocity-product derivative (E_dot a_dot),
 // with E's columns e_y, Ry e_x, Ry Rx e_z (Eq. A5).
@@ -37,17 +32,52 @@ LegRates leg_rates(const LegState& leg, const Vec3& rates) {
   return r;
 }
 
-// Inverse of A_vn = [k0 k1 k2] in closed form (rows are cross products over the determinant),
-// and its Frobenius condition number.
-void invert3(const Mat3& A, Mat3& A_inv, double& condition) {
-  const Vec3 k0 = A.col(0), k1 = A.col(1), k2 = A.col(2);
-  const Vec3 r0 = k1.cross(k2), r1 = k2.cross(k0), r2 = k0.cross(k1);
-  const double det = k0.dot(r0);
-  A_inv.row(0) = r0.transpose() / det;
-  A_inv.row(1) = r1.transpose() / det;
-  A_inv.row(2) = r2.transpose() / det;
-  condition = A.norm() * A_inv.norm();
-  if (!std::isfinite(condition)) condition = INFINITY;
+// (A_dot q_dot)_n = P_ddot - S_ddot at q_ddot = 0: the rotating lever arms of both sides.
+Vec3 bias_acceleration(const LegState& leg, const Vec3& omega, const Vec3& alpha0, const LegRates& w) {
+  const Vec3 P0 = alpha0.cross(leg.P_rel) + omega.cross(omega.cross(leg.P_rel));
+  const Vec3 S0 = w.w_c.cross(w.w_c.cross(leg.crank)) + w.alpha_r0.cross(leg.rod) +
+                  w.w_r.cross(w.w_r.cross(leg.rod));
+  return P0 - S0;
+}
+
+// Leg n's M_n and h_n from its rates (crank about a fixed principal axis, rod as a rigid body).
+void leg_inertia(const Params& p, const LegState& leg, const LegRates& w, Mat3& M_n, Vec3& h_n) {
+  const double g = p.gravity;
+  // Crank: a fixed-axis rotation about y_n (a principal axis), COM at crank_com along x_n.
+  const double kc = p.crank_com / p.crank_length;
+  M_n.setZero();
+  M_n(0, 0) = p.crank_inertia[1] + p.crank_mass * p.crank_com * p.crank_com;
+  h_n.setZero();
+  h_n[0] = p.crank_mass * g * (leg.y_n.cross(kc * leg.crank)).z();
+
+  // Rod: COM at crank tip + k rod; J_v columns are joint axis x (lever to the COM), J_w the axes.
+  const double mr = p.rod_mass;
+  const Vec3 lever = (p.rod_com / p.rod_length) * leg.rod;
+  Mat3 Jv, Jw;
+  Jv.col(0) = leg.y_n.cross(leg.crank + lever);
+  Jv.col(1) = leg.z_n.cross(lever);
+  Jv.col(2) = leg.y_r.cross(lever);
+  Jw.col(0) = leg.y_n;
+  Jw.col(1) = leg.z_n;
+  Jw.col(2) = leg.y_r;
+  // Rotational inertia through the principal axes a_k: J_w^T I J_w = sum_k I_k s_k s_k^T with
+  // s_k = J_w^T a_k, and I x = sum_k I_k a_k (a_k . x).
+  const Vec3 x_r = leg.rod / p.rod_length;
+  const Vec3 axes[3] = {x_r, leg.y_r, x_r.cross(leg.y_r)};
+  M_n.noalias() += mr * Jv.transpose() * Jv;
+  Vec3 I_alpha = Vec3::Zero(), I_w = Vec3::Zero();
+  for (int k = 0; k < 3; ++k) {
+    const double Ik = p.rod_inertia[k];
+    if (Ik == 0.0) continue;
+    const Vec3 s = Jw.transpose() * axes[k];
+    M_n.noalias() += Ik * s * s.transpose();
+    I_alpha += (Ik * axes[k].dot(w.alpha_r0)) * axes[k];
+    I_w += (Ik * axes[k].dot(w.w_r)) * axes[k];
+  }
+  // h_n = J_v^T m (a_0 + g e_z) + J_w^T (I alpha_0 + w x I w).
+  const Vec3 a0 = w.w_c.cross(w.w_c.cross(leg.crank)) + w.alpha_r0.cross(lever) +
+                  w.w_r.cross(w.w_r.cross(lever));
+  h_n.noalias() += Jv.transpose() * (mr * (a0 + g * kEz)) + Jw.transpose() * (I_alpha + w.w_r.cross(I_w));
 }
 
 }  // namespace
@@ -85,83 +115,89 @@ void platform_block(const Platform& platform, const Configuration& config, const
 
 void leg_block(const Platform& platform, const Configuration& config, int n, const Vec3& rates,
                Mat3& M_n, Vec3& h_n) {
-  const Params& p = platform.params();
   const LegState& leg = config.legs[n];
-  const double g = p.gravity;
-  const LegRates w = leg_rates(leg, rates);
-
-  // Crank: a fixed-axis rotation about y_n (a principal axis), COM at crank_com along x_n.
-  const double kc = p.crank_com / p.crank_length;
-  M_n.setZero();
-  M_n(0, 0) = p.crank_inertia[1] + p.crank_mass * p.crank_com * p.crank_com;
-  h_n.setZero();
-  h_n[0] = p.crank_mass * g * (leg.y_n.cross(kc * leg.crank)).z();
-
-  // Rod: COM at crank tip + k rod; J_v columns are joint axis x (lever to the COM).
-  const double mr = p.rod_mass;
-  const Vec3 lever = (p.rod_com / p.rod_length) * leg.rod;
-  Mat3 Jv, Jw;
-  Jv.col(0) = leg.y_n.cross(leg.crank + lever);
-  Jv.col(1) = leg.z_n.cross(lever);
-  Jv.col(2) = leg.y_r.cross(lever);
-  Jw.col(0) = leg.y_n;
-  Jw.col(1) = leg.z_n;
-  Jw.col(2) = leg.y_r;
-  const Vec3 x_r = leg.rod / p.rod_length;
-  const Mat3 I_w = world_inertia(x_r, leg.y_r, x_r.cross(leg.y_r), p.rod_inertia);
-  M_n.noalias() += mr * Jv.transpose() * Jv + Jw.transpose() * I_w * Jw;
-  // Velocity-product accelerations of the rod's COM and of its rotation.
-  const Vec3 a0 = w.w_c.cross(w.w_c.cross(leg.crank)) + w.alpha_r0.cross(lever) +
-                  w.w_r.cross(w.w_r.cross(lever));
-  const Vec3 Iw = I_w * w.w_r;
-  h_n.noalias() += Jv.transpose() * (mr * (a0 + g * kEz)) +
-                   Jw.transpose() * (I_w * w.alpha_r0 + w.w_r.cross(Iw));
+  leg_inertia(platform.params(), leg, leg_rates(leg, rates), M_n, h_n);
 }
 
 Vec3 constraint_bias(const Configuration& config, int n, const Vec6& u_dot, const Vec3& rates) {
   const LegState& leg = config.legs[n];
   Vec3 omega, alpha0;
   platform_angular(config, u_dot, omega, alpha0);
-  const LegRates w = leg_rates(leg, rates);
-  // f = P - S: P_ddot and S_ddot at q_ddot = 0 (rotating lever arms only).
-  const Vec3 P0 = alpha0.cross(leg.P_rel) + omega.cross(omega.cross(leg.P_rel));
-  const Vec3 S0 = w.w_c.cross(w.w_c.cross(leg.crank)) + w.alpha_r0.cross(leg.rod) +
-                  w.w_r.cross(w.w_r.cross(leg.rod));
-  return P0 - S0;
+  return bias_acceleration(leg, omega, alpha0, leg_rates(leg, rates));
 }
 
 bool reduced_dynamics(const Platform& platform, const Configuration& config, const Vec6& u_dot,
                       ReducedDynamics& out) {
-  const double limit = platform.params().condition_limit;
+  const Params& p = platform.params();
+  const double limit = p.condition_limit;
   platform_block(platform, config, u_dot, out.M_p, out.h_p);
-  out.Mbar = out.M_p;
-  out.hbar = out.h_p;
+  Vec3 omega, alpha0;
+  platform_angular(config, u_dot, omega, alpha0);
+  const Vec3 r_dot = u_dot.head<3>();
+  // Legs act on the platform through their joints P_n. With R = C^-1 (C = -A_vn), J_n =
+  // R A_un and A_un = [I, -[P]x E], each leg adds A_un^T G A_un with G = R^T M_n R (its inertia
+  // seen at the joint) and A_un^T f with f = R^T (h_n + M_n c_n) (its force there). Sum the
+  // parts before multiplying by E once:
+  //   Mbar += [[S1, -S2 E], [., -E^T S3 E]],  S1 = sum G, S2 = sum G [P]x, S3 = sum [P]x G [P]x,
+  //   hbar += [sum f; E^T sum P x f],  Bbar column n = [r0; E^T (P x r0)], r0 = R's beta row.
+  Mat3 S1 = Mat3::Zero(), S2 = Mat3::Zero(), S3 = Mat3::Zero();
+  Vec3 F = Vec3::Zero(), Tq = Vec3::Zero();
+  Eigen::Matrix<double, 3, kLegs> bbar_t, bbar_r;
   out.leg_condition = 0.0;
   out.worst_leg = 0;
   bool ok = true;
-  Mat36 A_un;
-  Mat3 A_vn, A_vn_inv;
+  Mat3 R;
   for (int n = 0; n < kLegs; ++n) {
+    const LegState& leg = config.legs[n];
     LegDynamics& L = out.legs[n];
-    leg_jacobian(config, n, A_un, A_vn);
-    invert3(A_vn, A_vn_inv, L.condition);
+    // C = [y_n x chain, z_n x rod, y_r x rod]: joint rates -> joint-point velocity (Eq. 18).
+    const Vec3 k0 = leg.y_n.cross(leg.chain), k1 = leg.z_n.cross(leg.rod), k2 = leg.y_r.cross(leg.rod);
+    const Vec3 r0 = k1.cross(k2), r1 = k2.cross(k0), r2 = k0.cross(k1);
+    const double det = k0.dot(r0);
+    R.row(0) = r0.transpose() / det;
+    R.row(1) = r1.transpose() / det;
+    R.row(2) = r2.transpose() / det;
+    L.condition = std::sqrt((k0.squaredNorm() + k1.squaredNorm() + k2.squaredNorm()) * R.squaredNorm());
+    if (!std::isfinite(L.condition)) L.condition = INFINITY;
     if (L.condition > out.leg_condition) {
       out.leg_condition = L.condition;
       out.worst_leg = n;
     }
     if (!(L.condition <= limit)) ok = false;
-    // Eq. 20: V_n_dot = J_n u_dot; V_n_ddot = J_n u_ddot + c_n.
-    L.J.noalias() = -A_vn_inv * A_un;
-    L.rates.noalias() = L.J * u_dot;
-    L.bias.noalias() = -A_vn_inv * constraint_bias(config, n, u_dot, L.rates);
-    leg_block(platform, config, n, L.rates, L.M, L.h);
-    // Eq. 24, leg by leg: Mbar += J^T M J, hbar += J^T (h + M c).
-    const Mat36 MJ = L.M * L.J;
-    out.Mbar.noalias() += L.J.transpose() * MJ;
-    out.hbar.noalias() += L.J.transpose() * (L.h + L.M * L.bias);
-    // Bbar = J_beta^T: column n is the beta row of J_n.
-    out.Bbar.col(n) = L.J.row(0).transpose();
+    // Eq. 20: V_n_dot = R P_dot; V_n_ddot = R (P_ddot - S_ddot at V_ddot = 0).
+    const Vec3 P_dot = r_dot + omega.cross(leg.P_rel);
+    L.rates.noalias() = R * P_dot;
+    const LegRates w = leg_rates(leg, L.rates);
+    L.bias.noalias() = R * bias_acceleration(leg, omega, alpha0, w);
+    leg_inertia(p, leg, w, L.M, L.h);
+    // The leg seen at its joint: inertia G and force f.
+    const Mat3 MR = L.M * R;
+    const Mat3 G = R.transpose() * MR;
+    const Vec3 f = R.transpose() * (L.h + L.M * L.bias);
+    Mat3 ZG;  // [P]x G, column by column
+    for (int j = 0; j < 3; ++j) ZG.col(j) = leg.P_rel.cross(G.col(j));
+    const Mat3 GZ = -ZG.transpose();
+    S1 += G;
+    S2 += GZ;
+    for (int j = 0; j < 3; ++j) S3.col(j) += leg.P_rel.cross(GZ.col(j));
+    F += f;
+    Tq += leg.P_rel.cross(f);
+    const Vec3 g0 = R.row(0).transpose();
+    bbar_t.col(n) = g0;
+    bbar_r.col(n) = leg.P_rel.cross(g0);
   }
+  const Mat3& E = config.E;
+  const Mat3 S2E = -S2 * E;
+  out.Mbar = out.M_p;
+  out.Mbar.topLeftCorner<3, 3>() += S1;
+  out.Mbar.topRightCorner<3, 3>() += S2E;
+  out.Mbar.bottomLeftCorner<3, 3>() += S2E.transpose();
+  out.Mbar.bottomRightCorner<3, 3>() -= E.transpose() * S3 * E;
+  out.hbar = out.h_p;
+  out.hbar.head<3>() += F;
+  out.hbar.tail<3>() += E.transpose() * Tq;
+  out.Bbar.topRows<3>() = bbar_t;
+  out.Bbar.bottomRows<3>().noalias() = E.transpose() * bbar_r;
   return ok;
 }
 
@@ -200,14 +236,13 @@ Energy energy(const Platform& platform, const Configuration& config, const Vec6&
   e.kinetic = 0.5 * u_dot.dot(M_p * u_dot);
   e.potential = p.platform_mass * (config.u[2] + (config.R_p * p.platform_com).z());
   Mat36 A_un;
-  Mat3 A_vn, A_vn_inv, M_n;
+  Mat3 A_vn, M_n;
   Vec3 h_n;
-  double cond;
   for (int n = 0; n < kLegs; ++n) {
     const LegState& leg = config.legs[n];
+    // Leg rates from Eq. 20, V_n_dot = -A_vn^-1 A_un u_dot, then each body's kinetic energy.
     leg_jacobian(config, n, A_un, A_vn);
-    invert3(A_vn, A_vn_inv, cond);
-    const Vec3 rates = -A_vn_inv * (A_un * u_dot);
+    const Vec3 rates = -A_vn.partialPivLu().solve(A_un * u_dot);
     leg_block(platform, config, n, rates, M_n, h_n);
     e.kinetic += 0.5 * rates.dot(M_n * rates);
     const double zb = p.base_joints[n].z();

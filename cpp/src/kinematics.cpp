@@ -194,9 +194,9 @@ ForwardKinematicsResult forward_kinematics(const Platform& platform, const Vec6&
   Mat18 J;
   Mat36 A_un;
   Mat3 A_vn;
-  for (res.iterations = 0; res.iterations <= max_iterations; ++res.iterations) {
-    configuration_from_coordinates(platform, q, config);
-    const Vec18 f = loop_closure(platform, config);
+  configuration_from_coordinates(platform, q, config);
+  Vec18 f = loop_closure(platform, config);
+  for (res.iterations = 0;; ++res.iterations) {
     res.residual = f.cwiseAbs().maxCoeff();
     if (!std::isfinite(res.residual)) break;
     if (res.residual < tolerance) {
@@ -214,8 +214,23 @@ ForwardKinematicsResult forward_kinematics(const Platform& platform, const Vec6&
     }
     Eigen::PartialPivLU<Mat18> lu(J);
     const Vec18 dx = lu.solve(f);
-    q.head<6>() -= dx.head<6>();
-    q.segment<12>(12) -= dx.tail<12>();
+    // Backtracking: halve the step until the closure error decreases (keeps far guesses on
+    // the branch they start on).
+    const double f0 = f.squaredNorm();
+    double step = 1.0;
+    Vec24 q_try;
+    for (int halvings = 0; halvings < 30; ++halvings, step *= 0.5) {
+      q_try = q;
+      q_try.head<6>() -= step * dx.head<6>();
+      q_try.segment<12>(12) -= step * dx.tail<12>();
+      configuration_from_coordinates(platform, q_try, config);
+      const Vec18 f_try = loop_closure(platform, config);
+      if (f_try.squaredNorm() < f0 || halvings == 29) {
+        f = f_try;
+        break;
+      }
+    }
+    q = q_try;
   }
   res.u = q.head<6>();
   if (!res.converged) {

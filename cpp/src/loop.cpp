@@ -87,8 +87,7 @@ Metrics Loop::run(Series* series, std::string* message) {
   Desired des;
   PilotFilter pilot;
   if (series) allocate(*series, N + 1);
-  double f_prev = 0.0;
-  Vec6 tau2_prev = Vec6::Zero(), e2_sum = Vec6::Zero();
+  Vec6 e2_sum = Vec6::Zero();
   double fail_t = 0.0;
   RunStatus st = RunStatus::ok;
 
@@ -114,14 +113,12 @@ Metrics Loop::run(Series* series, std::string* message) {
     if (!finite(a1)) { st = RunStatus::diverged; break; }
 
     // Record the sample and accumulate the metrics (trapezoid rule).
-    const double f = w.dot((des.u_ddot - a1).cwiseAbs());
-    const Vec6 tau2 = tau.cwiseAbs2();
-    if (k > 0) {
-      m.cost += 0.5 * h * (f_prev + f);
-      m.torque_squared += 0.5 * h * (tau2_prev + tau2);
+    // Left rectangle rule over each step: the torque is applied from t_k, and the sampled
+    // acceleration is its right limit there (a trapezoid would under-count fast transients).
+    if (k < N) {
+      m.cost += h * w.dot((des.u_ddot - a1).cwiseAbs());
+      m.torque_squared += h * tau.cwiseAbs2();
     }
-    f_prev = f;
-    tau2_prev = tau2;
     m.max_error = m.max_error.cwiseMax(e.cwiseAbs());
     e2_sum += e.cwiseAbs2();
     m.samples = k + 1;

@@ -159,9 +159,16 @@ def write_text_atomic(path: Path, text: str) -> None:
 
 
 def check_out_dir(out: Path, overwrite: bool) -> None:
-    if out.exists() and (not out.is_dir() or any(out.iterdir())) and not overwrite:
+    """Refuse an existing non-empty ``out`` unless ``overwrite``; even then, replace only a
+    folder that a hexapilot command wrote (it has a manifest.json), never anything else."""
+    if not out.exists() or (out.is_dir() and not any(out.iterdir())):
+        return
+    if not overwrite:
         raise CliError(f"output folder {out} exists and is not empty (use --overwrite to "
                        "replace it)")
+    if not out.is_dir() or not (out / "manifest.json").is_file():
+        raise CliError(f"--overwrite: {out} is not a hexapilot run folder (no manifest.json); "
+                       "refusing to replace it")
 
 
 class RunFolder:
@@ -245,18 +252,19 @@ def load_gains_file(path: str | Path, controller: str | None) -> tuple[str, np.n
         raise CliError(f"--gains-file: cannot read {path}: {exc.strerror}") from None
     except json.JSONDecodeError as exc:
         raise CliError(f"--gains-file: {path} is not valid JSON: {exc}") from None
-    if not isinstance(d, dict) or "genes" not in d:
-        raise CliError(f"--gains-file: {path} has no 'genes' list")
+    genes = genes_from_best(d) if isinstance(d, dict) else None
+    if genes is None:
+        raise CliError(f"--gains-file: {path} has no 'genes' (a list, or a map of gene names)")
     kind = d.get("controller")
     if kind is None:
-        kind = {12: "ctc", 16: "nct"}.get(len(d["genes"]))
+        kind = {12: "ctc", 16: "nct"}.get(len(genes))
     if controller is not None and kind is not None and controller != kind:
         raise CliError(f"--gains-file: {path} holds {kind} gains, but --controller is "
                        f"{controller}")
     kind = kind or controller
     if kind not in ("ctc", "nct"):
         raise CliError(f"--gains-file: {path}: unknown controller {kind!r}")
-    return kind, parse_genes(d["genes"], kind, field="genes", source=str(path))
+    return kind, parse_genes(genes, kind, field="genes", source=str(path))
 
 
 def resolve_genes(sc: Scenario, controller: str | None, genes: str | None,
@@ -300,9 +308,7 @@ def simulate(sc: Scenario, controller: str, genes, *, platform_mass: float | Non
     use_pilot = sc.pilot.enabled if pilot is None else pilot
     kwargs = dict(t_span=sc.t_span if t_span is None else t_span, dt=sc.dt,
                   pilot=sc.make_pilot(force=True) if use_pilot else None,
-                  start=sc.make_start(), hold=sc.hold)
-    if sc.error_bound is not None:
-        kwargs["error_bound"] = sc.error_bound
+                  start=sc.make_start(), hold=sc.hold, error_bound=sc.error_bound)
     if sc.torque_limit is not None:
         kwargs["torque_limit"] = sc.torque_limit
     return hp.simulate(plant, ctrl, sc.make_trajectory(), **kwargs)
@@ -409,3 +415,152 @@ def fmt_genes(g) -> str:
 def check_scenario_value(field: str, cond: bool, message: str, source: str = ""):
     if not cond:
         raise ScenarioError(field, message, source)
+
+
+# ---------------------------------------------------------------------------------------------
+# Adapter to hexapilot.tuning (written by another hand; called, never edited here)
+
+AGGREGATE_TO_TUNING = {"worst": "max", "mean": "mean"}
+
+
+def _delay_margins_work() -> bool:
+    """Whether tuning.delay_margins runs with this build's hp.delay_margin.
+
+    tuning.delay_margins does ``np.asarray(hp.delay_margin(...), dtype=float)``, which fails
+    where hp.delay_margin returns a DelayMargin object; tuning.tune would then raise after the
+    whole run when a pilot is in the loop. If so we hand tune a plain callable (same cost,
+    same bounds, same description, so the same checkpoints) and compute the margins here.
+    """
+    import hexapilot as hp
+    from hexapilot import tuning
+
+    try:
+        tuning.delay_margins([1.0, 1.0] * 6, "ctc", hp.Pilot(delay=0.01, lag=0.01))
+        return True
+    except Exception:
+        return False
+
+
+def make_problem(sc: Scenario, controller: str, *, threads: int | None = None,
+                 robust_masses: Sequence[float] | None = None, t_span: float | None = None):
+    """A tuning.TuningProblem for scenario ``sc``: its trajectory, plant and model, pilot (when
+    ``tuning.pilot_aware`` or the pilot is enabled), bounds, cost, robust plants."""
+    from hexapilot import tuning
+    from hexapilot.scenario import read_trajectory_csv
+
+    import dataclasses
+
+    extra = {}
+    if sc.start_pose is not None or sc.start_velocity is not None:
+        if "start" not in {f.name for f in dataclasses.fields(tuning.TuningProblem)}:
+            raise CliError(f"{sc.source}: this tuning module starts at rest at the home pose; "
+                           "remove [start]")
+        extra["start"] = sc.make_start()
+    plant = sc.make_plant()
+    same = sc.model_same_as_plant or sc.plant_overrides == sc.model_overrides
+    model = plant if same else sc.make_model()
+    use_pilot = sc.tuning.pilot_aware or sc.pilot.enabled
+    pilot = sc.make_pilot(force=True) if use_pilot else None
+    if sc.trajectory_file is not None:
+        traj = read_trajectory_csv(sc.trajectory_file, sc.source)
+    else:
+        traj = sc.trajectory
+    masses = list(robust_masses if robust_masses is not None else sc.tuning.robust_masses)
+    plants = None
+    if masses:
+        plants = tuning.mass_variants(masses, plant)
+        model = sc.make_model()
+    groups = ("kv", "kp") if controller == "ctc" else tuple(sc.tuning.bounds)
+    bounds = {g: sc.tuning.bounds[g] for g in groups}
+    return tuning.TuningProblem(
+        controller=controller, trajectory=traj, plant=plant, model=model,
+        t_span=sc.t_span if t_span is None else t_span, dt=sc.dt, pilot=pilot, hold=sc.hold,
+        bounds=bounds, cost=sc.tuning.cost, plants=plants,
+        aggregate=AGGREGATE_TO_TUNING[sc.tuning.robust_aggregate], threads=threads,
+        torque_limit=sc.torque_limit, error_bound=sc.error_bound, **extra)
+
+
+def run_tuning(problem, sc: Scenario, run_dir: Path | None, *, seed: int, optimizer: str,
+               population: int, generations: int, resume: bool = False,
+               overwrite: bool = False, progress: bool = True, scheduler: str | None = None):
+    """Run tuning.tune (GA, Table I settings from the scenario) or tuning.tune_cmaes (a budget
+    of population x (generations + 1) evaluations) on ``problem``; returns the TuningResult."""
+    from hexapilot import tuning
+
+    fn = problem
+    evaluator = None
+    if problem.pilot is not None and not _delay_margins_work():
+        if scheduler is not None:
+            evaluator = tuning.DaskEvaluator(problem, scheduler)
+            fn = evaluator.__call__  # a plain callable: tune does not see .problem
+            scheduler = None
+        else:
+            fn = problem.evaluate  # a bound method: tune does not see the problem
+    common = dict(bounds=problem.bounds, seed=int(seed), progress=progress, scheduler=scheduler)
+    if fn is not problem:
+        common["description"] = problem.describe()
+    try:
+        if optimizer == "ga":
+            return tuning.tune(
+                fn, problem.controller, population=int(population),
+                generations=int(generations), crossover_rate=sc.tuning.crossover_rate,
+                mutation_rate=sc.tuning.mutation_probability,
+                tournament_size=sc.tuning.tournament_size, run_dir=run_dir, resume=resume,
+                overwrite=overwrite, **common)
+        return tuning.tune_cmaes(
+            fn, problem.controller, evaluations=int(population) * (int(generations) + 1),
+            population=int(population), run_dir=run_dir, **common)
+    finally:
+        if evaluator is not None:
+            evaluator.close()
+
+
+def delay_margin_of(controller_kind: str, genes, pilot) -> dict:
+    """hp.delay_margin of gains with a pilot, as a dict (margins in s, phase in degrees).
+
+    For NCT, the small-error gains k delta^(alpha - 1) (hp.effective_gains)."""
+    import hexapilot as hp
+
+    ctrl = hp.controller_from_genes(controller_kind, hp.Platform.default(), genes)
+    return hp.delay_margin(ctrl, pilot=pilot).as_dict()
+
+
+def genes_from_best(d: Mapping) -> list[float] | None:
+    """The gene vector of a best.json (tuning's: "gene_vector" or a "genes" name->value map;
+    ours: a "genes" list)."""
+    if "gene_vector" in d:
+        return [float(x) for x in d["gene_vector"]]
+    g = d.get("genes")
+    if isinstance(g, Mapping):
+        kind = d.get("controller") or ("nct" if len(g) == 16 else "ctc")
+        from hexapilot.scenario import gene_names
+
+        return [float(g[n]) for n in gene_names(kind)]
+    if isinstance(g, list):
+        return [float(x) for x in g]
+    return None
+
+
+def tuning_pilot_dict(problem) -> dict | None:
+    p = getattr(problem, "pilot", None)
+    return None if p is None else {"delay": float(p.delay), "lag": float(p.lag)}
+
+
+def stamp_tuning_folder(folder: Path, result, problem, meta) -> tuple[dict, list[dict]]:
+    """Add our metadata to what tuning.TuningResult.save wrote in ``folder``: best.json gets
+    a ``meta`` key (and with a pilot, its parameters and the delay margins per axis);
+    logbook.csv is rewritten with ``#`` metadata lines. Returns (best dict, logbook rows)."""
+    folder = Path(folder)
+    best = read_json(folder / "best.json") if (folder / "best.json").exists() else \
+        _jsonable(result.summary())
+    best["controller"] = result.controller
+    pilot = getattr(problem, "pilot", None)
+    if pilot is not None:
+        best["pilot"] = {"delay": float(pilot.delay), "lag": float(pilot.lag)}
+        best["delay_margin"] = delay_margin_of(result.controller, result.best_genes, pilot)
+    write_json(folder / "best.json", best, meta)
+    rows = [dict(r) for r in result.logbook]
+    header = list(result.logbook.header or (rows[0].keys() if rows else []))
+    write_csv(folder / "logbook.csv", header, [[r.get(k) for k in header] for r in rows], meta,
+              fmt="{!r}")
+    return best, rows

@@ -38,8 +38,9 @@ def geometry(platform, u) -> dict:
     beta = q[6:12]
     b = np.asarray(platform.base_joints, float)
     alpha = np.asarray(platform.crank_axis_angles, float)
-    l = float(platform.crank_length)
-    tips = b + l * np.c_[np.cos(alpha) * np.cos(beta), np.sin(alpha) * np.cos(beta), -np.sin(beta)]
+    crank = float(platform.crank_length)
+    cb = np.cos(beta)
+    tips = b + crank * np.c_[np.cos(alpha) * cb, np.sin(alpha) * cb, -np.sin(beta)]
     R = platform_rotation(*u[3:6])
     p = np.asarray(platform.platform_joints, float)
     top = u[:3] + p @ R.T

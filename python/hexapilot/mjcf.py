@@ -28,7 +28,8 @@ Zero principal inertias (the slender links' axial inertias) are raised to a smal
 ``axial_inertia`` (default 1e-10 kg m^2, about 2e-7 of the rod's transverse inertia
 4.9e-4 kg m^2), because MuJoCo requires positive inertias. It has no effect on static
 torques; the crank's axial inertia never enters the dynamics (the crank only turns about
-its y axis), and the rod's changes Mbar by less than 1e-7 relative.
+its y axis), and the rod's changes Mbar by about 1e-7 relative (inverse-dynamics
+torques by under 1e-7).
 
 Free-joint conventions (MuJoCo): ``qpos[0:3]`` is the platform centre in the world frame,
 ``qpos[3:7]`` the unit quaternion (w, x, y, z) of R_p; ``qvel[0:3]`` the world-frame linear
@@ -313,7 +314,7 @@ def to_mjcf(
         '    <geom contype="0" conaffinity="0" group="1"/>',
         f'    <equality solref="{_fmt(solref)}" solimp="{_fmt(solimp)}"/>',
         "  </default>",
-        "  <visual><global offwidth=\"1280\" offheight=\"960\"/></visual>",
+        '  <visual><global offwidth="1280" offheight="960"/></visual>',
         "  <worldbody>",
         '    <light pos="0 0 2" dir="0 0 -1"/>',
         '    <geom name="base" type="cylinder" pos="0 0 -0.005" size="'
@@ -327,7 +328,9 @@ def to_mjcf(
         ' rgba="0.2 0.4 0.8 0.8"/>',
     ]
     for n in range(N_LEGS):
-        lines.append(f'      <site name="platform_joint_{n + 1}" pos="{_fmt(pj[n])}" size="0.008"/>')
+        lines.append(
+            f'      <site name="platform_joint_{n + 1}" pos="{_fmt(pj[n])}" size="0.008"/>'
+        )
     lines.append("    </body>")
 
     for n in range(N_LEGS):
@@ -347,6 +350,8 @@ def to_mjcf(
             f'      <geom name="crank_{k}" type="capsule" fromto="0 0 0 {l!r} 0 0"'
             f' size="{link_r!r}" rgba="0.8 0.3 0.2 1"/>',
             f'      <body name="rod_{k}" pos="{_fmt([l, 0, 0])}" quat="{_fmt(quat_r)}">',
+            "        <!-- gamma turns about the crank frame's z axis, lambda about the rod's y;"
+            " axes are in this body's home frame -->",
             f'        <joint name="gamma_{k}" type="hinge" axis="{_fmt(gamma_axis)}"'
             f' ref="{_fmt(gamma0[n])}"/>',
             f'        <joint name="lambda_{k}" type="hinge" axis="0 1 0" ref="{_fmt(lam0[n])}"/>',
@@ -362,7 +367,9 @@ def to_mjcf(
     lines.append("  <equality>")
     for n in range(N_LEGS):
         k = n + 1
-        lines.append(f'    <connect name="loop_{k}" site1="rod_tip_{k}" site2="platform_joint_{k}"/>')
+        lines.append(
+            f'    <connect name="loop_{k}" site1="rod_tip_{k}" site2="platform_joint_{k}"/>'
+        )
     lines.append("  </equality>")
 
     lines.append("  <actuator>")
@@ -505,7 +512,9 @@ def pose_from_state(qpos, qvel=None):
 
 def _joint_addresses(model):
     """(qpos, qvel) addresses of the free joint and of beta_n, gamma_n, lambda_n."""
-    names = ["platform"] + [f"{j}_{n + 1}" for j in ("beta", "gamma", "lambda") for n in range(N_LEGS)]
+    names = ["platform"] + [
+        f"{j}_{n + 1}" for j in ("beta", "gamma", "lambda") for n in range(N_LEGS)
+    ]
     qadr, vadr = [], []
     for name in names:
         jnt = model.joint(name)

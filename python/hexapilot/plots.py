@@ -16,10 +16,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.animation import PillowWriter  # noqa: E402
-from matplotlib.colors import LogNorm  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.animation import PillowWriter
+from matplotlib.colors import LogNorm
 
 __all__ = [
     "animate_platform",
@@ -43,6 +43,14 @@ def _deg(a: np.ndarray) -> np.ndarray:
     out = np.array(a, dtype=float, copy=True)
     out[:, 3:] = np.degrees(out[:, 3:])
     return out
+
+
+def _min_span(ax, span: float) -> None:
+    """Widen the y range to at least ``span`` (so that round-off noise looks flat)."""
+    lo, hi = ax.get_ylim()
+    if hi - lo < span:
+        mid = 0.5 * (lo + hi)
+        ax.set_ylim(mid - span / 2, mid + span / 2)
 
 
 def save_figure(fig, path: str | Path, meta: Mapping | None = None, dpi: int = 120) -> Path:
@@ -70,7 +78,7 @@ def plot_pose(results: Mapping[str, object], title: str = "", desired: bool = Tr
     """Pose against desired pose (the paper's Figs. 6-8): six panels, x, y, z in m and
     theta, phi, psi in degrees; one line per labelled result, the desired motion dashed."""
     fig, axes = plt.subplots(2, 3, figsize=(12, 6), sharex=True)
-    first = next(iter(results.values()))
+    first = max(results.values(), key=lambda r: len(r.t))  # the longest run
     for i, ax in enumerate(axes.flat):
         if desired:
             ax.plot(first.t, _deg(first.u_d)[:, i], "k--", lw=1.2, label="desired")
@@ -81,31 +89,35 @@ def plot_pose(results: Mapping[str, object], title: str = "", desired: bool = Tr
         ax.set_ylabel("m" if i < 3 else "deg")
         ax.grid(alpha=0.3)
         ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3), useOffset=False)
+        _min_span(ax, 2e-3 if i < 3 else 0.2)  # at least +-1 mm, +-0.1 deg
     for ax in axes[1]:
         ax.set_xlabel("t (s)")
-    axes[0, 0].legend(fontsize=8)
+    axes[0, 0].legend(fontsize=8, loc="upper right")
     fig.suptitle(title)
     fig.tight_layout()
     return fig
 
 
 def plot_error(results: Mapping[str, object], title: str = ""):
-    """Tracking error e = u_d - u (the paper's Fig. 9): position (mm) and rotation (deg)."""
+    """Tracking error e = u_d - u (the paper's Fig. 9), one colour per result: position (mm;
+    z solid, x dotted, y dash-dot) and rotation (deg; theta solid, phi dotted, psi dash-dot)."""
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    styles = ("-", "--", ":")
+    styles = ((2, "-"), (0, ":"), (1, "-."))
     for j, (label, res) in enumerate(results.items()):
+        c = _COLORS[j % len(_COLORS)]
         e = _deg(res.e)
-        for i in range(3):
-            axes[0].plot(res.t, 1e3 * e[:, i], styles[i], color=_COLORS[j % len(_COLORS)],
-                         lw=1.0, label=f"{label}: e_{'xyz'[i]}")
-            axes[1].plot(res.t, e[:, 3 + i], styles[i], color=_COLORS[j % len(_COLORS)],
-                         lw=1.0, label=f"{label}: e_{('theta', 'phi', 'psi')[i]}")
-    axes[0].set_ylabel("position error (mm)")
-    axes[1].set_ylabel("rotation error (deg)")
+        for i, ls in styles:
+            lab = _status_note(label, res) if i == 2 else "_nolegend_"
+            axes[0].plot(res.t, 1e3 * e[:, i], ls, color=c, lw=1.0, label=lab)
+            axes[1].plot(res.t, e[:, 3 + (i + 1) % 3], ls, color=c, lw=1.0)
+    axes[0].set_ylabel("position error (mm)\nz solid, x dotted, y dash-dot")
+    axes[1].set_ylabel("rotation error (deg)\ntheta solid, phi dotted,\npsi dash-dot")
     axes[1].set_xlabel("t (s)")
+    _min_span(axes[0], 2e-3)  # mm: at least +-1 um
+    _min_span(axes[1], 2e-4)
     for ax in axes:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, ncol=2)
+    axes[0].legend(fontsize=7, ncol=2, loc="upper right")
     fig.suptitle(title)
     fig.tight_layout()
     return fig
@@ -113,41 +125,45 @@ def plot_error(results: Mapping[str, object], title: str = ""):
 
 def plot_response(results: Mapping[str, object], title: str = "", desired: bool = True,
                   notes: Sequence[str] = ()):
-    """Position, rotation and velocity (the paper's Figs. 10-12): three rows; per result the
-    z position, the largest-moving angle and the z velocity, plus the rest faintly.
+    """Position, rotation and velocity (the paper's Figs. 10-12), one colour per result.
 
-    Row 1: x, y, z (m); row 2: theta, phi, psi (deg); row 3: translational velocity (m/s).
+    Rows: z (m); x solid, y dotted (m); theta solid, phi dotted, psi dash-dot (deg); the
+    translational velocity, z solid, x dotted, y dash-dot (m/s). The desired motion is dashed
+    black. A failed run's lines end at its failure (noted in the legend).
     """
-    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
-    first = next(iter(results.values()))
+    fig, axes = plt.subplots(4, 1, figsize=(9, 10.5), sharex=True,
+                             gridspec_kw={"height_ratios": [3, 1.5, 1.5, 2]})
+    first = max(results.values(), key=lambda r: len(r.t))  # the longest run
     if desired:
         ud = _deg(first.u_d)
-        axes[0].plot(first.t, ud[:, 2], "k--", lw=1.2, label="desired z")
-        axes[1].plot(first.t, ud[:, 3], "k--", lw=1.2, label="desired angles")
-        axes[2].plot(first.t, first.u_d_dot[:, 2], "k--", lw=1.2, label="desired z velocity")
+        axes[0].plot(first.t, ud[:, 2], "k--", lw=1.2, label="desired")
+        axes[1].plot(first.t, ud[:, 0], "k--", lw=1.0)
+        axes[1].plot(first.t, ud[:, 1], "k--", lw=1.0)
+        for i in range(3, 6):
+            axes[2].plot(first.t, ud[:, i], "k--", lw=1.0)
+        axes[3].plot(first.t, first.u_d_dot[:, 2], "k--", lw=1.2)
     for j, (label, res) in enumerate(results.items()):
         c = _COLORS[j % len(_COLORS)]
         u, v = _deg(res.u), np.asarray(res.u_dot)
-        name = _status_note(label, res)
-        axes[0].plot(res.t, u[:, 2], color=c, lw=1.0, label=f"{name}: z")
-        axes[0].plot(res.t, u[:, 0], ":", color=c, lw=0.8, label=f"{label}: x")
-        axes[0].plot(res.t, u[:, 1], "-.", color=c, lw=0.8, label=f"{label}: y")
+        axes[0].plot(res.t, u[:, 2], color=c, lw=1.1, label=_status_note(label, res))
+        axes[1].plot(res.t, u[:, 0], "-", color=c, lw=0.9)
+        axes[1].plot(res.t, u[:, 1], ":", color=c, lw=0.9)
         for i, ls in zip(range(3, 6), ("-", ":", "-.")):
-            axes[1].plot(res.t, u[:, i], ls, color=c, lw=0.9,
-                         label=f"{label}: {('theta', 'phi', 'psi')[i - 3]}")
-        axes[2].plot(res.t, v[:, 2], color=c, lw=1.0, label=f"{label}: z velocity")
-        axes[2].plot(res.t, v[:, 0], ":", color=c, lw=0.8, label=f"{label}: x velocity")
-        axes[2].plot(res.t, v[:, 1], "-.", color=c, lw=0.8, label=f"{label}: y velocity")
-    axes[0].set_ylabel("position (m)")
-    axes[1].set_ylabel("rotation (deg)")
-    axes[2].set_ylabel("velocity (m/s)")
-    axes[2].set_xlabel("t (s)")
-    for ax in axes:
+            axes[2].plot(res.t, u[:, i], ls, color=c, lw=0.9)
+        for i, ls in ((2, "-"), (0, ":"), (1, "-.")):
+            axes[3].plot(res.t, v[:, i], ls, color=c, lw=1.0 if i == 2 else 0.8)
+    axes[0].set_ylabel("z (m)")
+    axes[1].set_ylabel("x solid,\ny dotted (m)")
+    axes[2].set_ylabel("theta solid, phi\ndotted, psi dash-dot\n(deg)")
+    axes[3].set_ylabel("velocity (m/s)\nz solid, x dotted,\ny dash-dot")
+    axes[3].set_xlabel("t (s)")
+    for ax, span in zip(axes, (2e-3, 2e-3, 0.2, 2e-3)):
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, ncol=3)
+        _min_span(ax, span)
+    axes[0].legend(fontsize=7, ncol=2, loc="lower left")
     if notes:
-        axes[0].text(0.01, 0.02, "\n".join(notes), transform=axes[0].transAxes, fontsize=8,
-                     va="bottom", bbox=dict(facecolor="white", alpha=0.8, lw=0))
+        axes[1].text(0.01, 0.04, "\n".join(notes), transform=axes[1].transAxes, fontsize=7,
+                     va="bottom", bbox=dict(facecolor="white", alpha=0.85, lw=0))
     fig.suptitle(title)
     fig.tight_layout()
     return fig
@@ -175,9 +191,11 @@ def plot_simulation(res, title: str = ""):
     axes[1, 1].set_ylabel("rotation error (deg)")
     axes[2, 0].set_ylabel("crank torque (N m)")
     axes[2, 1].set_ylabel("crank torque (N m)")
+    for ax, span in zip(axes.flat[:4], (2e-3, 0.2, 2e-3, 2e-4)):
+        _min_span(ax, span)
     for ax in axes.flat:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, ncol=3)
+        ax.legend(fontsize=7, ncol=3, loc="upper right")
     for ax in axes[2]:
         ax.set_xlabel("t (s)")
     fig.suptitle(_status_note(title, res))
@@ -197,7 +215,7 @@ def plot_work_energy(t, work, energy, title: str = ""):
     axes[0].plot(t, energy, lw=2.0, label="total energy (T + U) - (T0 + U0)")
     axes[0].plot(t, work, "--", lw=1.2, label=r"work $\int \tau \cdot \dot\beta\, dt$")
     axes[0].set_ylabel("J")
-    axes[0].legend()
+    axes[0].legend(loc="upper right")
     axes[1].plot(t, work - energy, color="C3", lw=1.0)
     axes[1].set_ylabel("W - dE (J)")
     axes[1].set_xlabel("t (s)")
@@ -236,9 +254,10 @@ def plot_cost_landscape(kp, kv, cost, best=None, title: str = "", marks: Mapping
             levels = np.geomspace(lo, hi, 12)
             ax.contour(kp, kv, c, levels=levels, colors="w", linewidths=0.5, alpha=0.6)
         # Where the cost is within 5% of the slice's minimum: how flat the valley is.
-        ax.contour(kp, kv, np.where(finite, cost, np.inf) <= 1.05 * lo, levels=[0.5],
-                   colors="r", linewidths=1.2)
-        ax.plot([], [], "r-", label="within 5% of the minimum")
+        near = (np.where(finite, cost, np.inf) <= 1.05 * lo).astype(float)
+        ax.contourf(kp, kv, near, levels=[0.5, 1.5], colors="none", hatches=["//"])
+        ax.contour(kp, kv, near, levels=[0.5], colors="r", linewidths=1.0)
+        ax.plot([], [], "r-", label="within 5% of the minimum (hatched)")
     for label, (p, v) in (marks or {}).items():
         ax.plot(p, v, "o", ms=7, mfc="none", mew=1.5, label=label)
     if best is not None:
@@ -256,21 +275,25 @@ def plot_cost_landscape(kp, kv, cost, best=None, title: str = "", marks: Mapping
 def plot_logbook(rows: Sequence[Mapping], title: str = ""):
     """Convergence of a tuning run: best (min) and mean cost per generation.
 
-    ``rows`` are dicts with ``gen`` and ``min`` (and optionally ``avg``, ``nevals``).
+    ``rows`` are dicts with ``gen`` and ``best`` or ``min`` (optionally ``mean``/``avg``), as in
+    tuning's logbook.
     """
     gen = np.array([float(r["gen"]) for r in rows])
     fig, ax = plt.subplots(figsize=(7, 4))
-    best = np.array([float(r["min"]) for r in rows])
+    key = "best" if rows and "best" in rows[0] else "min"
+    best = np.array([float(r[key]) for r in rows])
     ax.plot(gen, np.minimum.accumulate(best), "o-", ms=3, label="best so far")
-    if rows and "avg" in rows[0]:
-        avg = np.array([float(r["avg"]) for r in rows])
+    mean_key = next((k for k in ("mean", "avg") if rows and k in rows[0]), None)
+    if mean_key:
+        avg = np.array([float(r[mean_key]) if r[mean_key] not in (None, "") else np.nan
+                        for r in rows])
         avg = np.where(np.isfinite(avg), avg, np.nan)
         ax.plot(gen, avg, ".-", ms=3, alpha=0.7, label="population mean (finite)")
     ax.set_yscale("log")
     ax.set_xlabel("generation")
     ax.set_ylabel("cost F")
     ax.grid(alpha=0.3, which="both")
-    ax.legend()
+    ax.legend(loc="upper right")
     ax.set_title(title)
     fig.tight_layout()
     return fig
@@ -359,4 +382,12 @@ def animate_platform(geoms: Sequence[Mapping], times: Sequence[float], path: str
             _draw_frame(ax, g, lim, f"{title}  t = {t:.2f} s".strip())
             writer.grab_frame()
     plt.close(fig)
+    if meta:  # PillowWriter drops metadata: put it in the GIF's comment extension
+        from PIL import Image, ImageSequence
+
+        with Image.open(path) as im:
+            frames = [f.copy() for f in ImageSequence.Iterator(im)]
+            duration = im.info.get("duration", int(1000 / fps))
+        frames[0].save(path, save_all=True, append_images=frames[1:], loop=0,
+                       duration=duration, comment=md["Comment"].encode())
     return path

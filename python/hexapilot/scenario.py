@@ -36,8 +36,6 @@ __all__ = [
     "AXIS_NAMES_DEG",
     "BUILTIN_TRAJECTORIES",
     "CONTROLLERS",
-    "DEFAULT_BOUNDS",
-    "PILOT_BOUNDS",
     "STABILITY_INTERVALS",
     "Scenario",
     "ScenarioError",
@@ -66,11 +64,12 @@ STABILITY_INTERVALS = {
     "delta1": (0.0, math.inf),
     "delta2": (0.0, math.inf),
 }
-#: Default search bounds of the genes, per gene group (every axis shares its group's bounds).
-#: The scale is that of the paper's Tables III-IV (k_v up to about 200, k_p up to about 1e4).
-DEFAULT_BOUNDS = {
-    "kv": (1.0, 250.0),
-    "kp": (1.0, 10000.0),
+#: Default search bounds of the genes, per gene group (every axis shares its group's bounds):
+#: those of hexapilot.tuning (the scale of the paper's Tables III-IV), copied here only as a
+#: fallback when tuning cannot be imported.
+_FALLBACK_BOUNDS = {
+    "kv": (10.0, 250.0),
+    "kp": (50.0, 10000.0),
     "alpha1": (0.5, 1.0),
     "alpha2": (1.0, 1.5),
     "delta1": (0.001, 1.5),
@@ -78,19 +77,23 @@ DEFAULT_BOUNDS = {
 }
 #: Bounds for pilot-aware tuning: with the default pilot (T = 0.2 s, t_lag = 0.1 s), gains of
 #: the paper's scale are unstable (MECHANISM.md); k_p of order 10 and below is needed.
-PILOT_BOUNDS = {
-    "kv": (0.1, 20.0),
-    "kp": (0.1, 20.0),
-    "alpha1": (0.5, 1.0),
-    "alpha2": (1.0, 1.5),
-    "delta1": (0.001, 1.5),
-    "delta2": (0.001, 1.5),
-}
+_FALLBACK_PILOT_BOUNDS = dict(_FALLBACK_BOUNDS, kv=(0.1, 5.0), kp=(0.01, 5.0))
+
+
+def _tuning_bounds(pilot_aware: bool) -> dict[str, tuple[float, float]]:
+    try:
+        from hexapilot import tuning
+
+        table = tuning.PILOT_BOUNDS if pilot_aware else tuning.DEFAULT_BOUNDS
+        return {k: (float(v[0]), float(v[1])) for k, v in table.items()}
+    except Exception:  # tuning (or deap) not importable
+        return dict(_FALLBACK_PILOT_BOUNDS if pilot_aware else _FALLBACK_BOUNDS)
+
 
 #: Names of the six task-space axes with their user units (angles in degrees).
 AXIS_NAMES_DEG = ("x_m", "y_m", "z_m", "theta_deg", "phi_deg", "psi_deg")
 
-# Platform parameters a [plant] or [model] table may set (docs/api.md). Fallback when the
+# Platform parameters a [plant] or [model] table may set (docs/api.md); used only when the
 # binding's Platform.parameter_names is not available.
 _PLATFORM_PARAMETERS = (
     "base_joints",
@@ -253,7 +256,7 @@ class TuningConfig:
     robust_masses: list[float] = field(default_factory=list)
     robust_aggregate: str = "worst"
     pilot_aware: bool = False
-    bounds: dict[str, tuple[float, float]] = field(default_factory=lambda: dict(DEFAULT_BOUNDS))
+    bounds: dict[str, tuple[float, float]] = field(default_factory=lambda: _tuning_bounds(False))
 
 
 @dataclass
@@ -271,7 +274,7 @@ class Scenario:
     t_span: float
     dt: float
     hold: bool
-    error_bound: float | None
+    error_bound: float
     torque_limit: float | None
     start_pose: np.ndarray | None
     start_velocity: np.ndarray | None
@@ -400,7 +403,8 @@ def read_trajectory_csv(path: Path, source: str = "") -> tuple[np.ndarray, np.nd
         with open(path, newline="") as f:
             rows = [r for r in csv.reader(line for line in f if not line.startswith("#"))]
     except OSError as exc:
-        raise ScenarioError("trajectory_file", f"cannot read {path}: {exc.strerror}", source) from None
+        raise ScenarioError("trajectory_file", f"cannot read {path}: {exc.strerror}",
+                            source) from None
     if not rows or [c.strip() for c in rows[0]] != want:
         raise ScenarioError("trajectory_file", f"{path}: the header must be {','.join(want)}",
                             source)
@@ -424,7 +428,8 @@ def _multiple_of(x: float, dt: float) -> bool:
     return abs(n * dt - x) <= 1e-9 * max(1.0, abs(x))
 
 
-def parse_genes(text_or_list, controller: str, field: str = "genes", source: str = "") -> np.ndarray:
+def parse_genes(text_or_list, controller: str, field: str = "genes",
+                source: str = "") -> np.ndarray:
     """Genes from a comma-separated string or list; length 12 (ctc) or 16 (nct), checked
     against the stability intervals."""
     if isinstance(text_or_list, str):
@@ -524,10 +529,8 @@ def scenario_from_dict(d: dict, source: str = "<dict>", base_dir: Path | None = 
     raw["t_span"], raw["dt"] = t_span, dt
     hold = c.boolean("hold", d.get("hold", True))
     raw["hold"] = hold
-    error_bound = None  # default: hp.simulate's
-    if "error_bound" in d:
-        error_bound = c.number("error_bound", d["error_bound"], positive=True)
-        raw["error_bound"] = error_bound
+    error_bound = c.number("error_bound", d.get("error_bound", 0.5), positive=True)
+    raw["error_bound"] = error_bound
     torque_limit = None
     if "torque_limit" in d:
         torque_limit = c.number("torque_limit", d["torque_limit"], positive=True)
@@ -575,10 +578,6 @@ def scenario_from_dict(d: dict, source: str = "<dict>", base_dir: Path | None = 
         delay=c.number("pilot.delay", pd.get("delay", 0.2), nonneg=True),
         lag=c.number("pilot.lag", pd.get("lag", 0.1), nonneg=True),
     )
-    if pilot.delay > 0 and not _multiple_of(pilot.delay, dt):
-        c.fail("pilot.delay", f"the delay {pilot.delay:g} s is not a multiple of dt = {dt:g} s")
-    if pilot.delay >= t_span:
-        c.fail("pilot.delay", f"the delay {pilot.delay:g} s is not shorter than t_span = {t_span:g} s")
     raw["pilot"] = {"enabled": pilot.enabled, "delay": pilot.delay, "lag": pilot.lag}
 
     # Controller and gains.
@@ -591,7 +590,9 @@ def scenario_from_dict(d: dict, source: str = "<dict>", base_dir: Path | None = 
             c.fail("controller.genes", "must be a list of numbers")
         c.vector("controller.genes", cd["genes"])
         genes = parse_genes(cd["genes"], controller, "controller.genes", source)
-    raw["controller"] = {"type": controller, **({"genes": list(map(float, genes))} if genes is not None else {})}
+    raw["controller"] = {"type": controller}
+    if genes is not None:
+        raw["controller"]["genes"] = [float(g) for g in genes]
 
     # Tuning.
     td = c.table("tuning", d.get("tuning", {}))
@@ -612,12 +613,13 @@ def scenario_from_dict(d: dict, source: str = "<dict>", base_dir: Path | None = 
                        for i, m in enumerate(_as_list(c, "tuning.robust_masses",
                                                       td.get("robust_masses", [])))],
         robust_aggregate=c.string("tuning.robust_aggregate", td.get("robust_aggregate", "worst"),
-                                  choices=AGGREGATES),
+                                  choices=AGGREGATES),  # "worst" is tuning's "max"
         pilot_aware=c.boolean("tuning.pilot_aware", td.get("pilot_aware", False)),
     )
     bd = c.table("tuning.bounds", td.get("bounds", {}))
-    c.keys("tuning.bounds", bd, set(DEFAULT_BOUNDS))
-    base = PILOT_BOUNDS if tun.pilot_aware else DEFAULT_BOUNDS
+    c.keys("tuning.bounds", bd, set(_FALLBACK_BOUNDS))
+    # Pilot-aware bounds when tuning sees the pilot (tuning.pilot_aware, or the pilot enabled).
+    base = _tuning_bounds(tun.pilot_aware or pilot.enabled)
     bounds = {}
     for group, default in base.items():
         fname = f"tuning.bounds.{group}"
@@ -630,6 +632,13 @@ def scenario_from_dict(d: dict, source: str = "<dict>", base_dir: Path | None = 
             c.fail(fname, f"the lower bound {lo:g} is above the upper bound {hi:g}")
         bounds[group] = (float(lo), float(hi))
     tun.bounds = bounds
+    if pilot.enabled or tun.pilot_aware:  # the pilot is used: its delay must fit the step
+        if pilot.delay > 0 and not _multiple_of(pilot.delay, dt):
+            c.fail("pilot.delay", f"the delay {pilot.delay:g} s is not a multiple of dt = "
+                   f"{dt:g} s")
+        if pilot.delay >= t_span:
+            c.fail("pilot.delay", f"the delay {pilot.delay:g} s is not shorter than t_span = "
+                   f"{t_span:g} s")
     raw["tuning"] = {
         "optimizer": tun.optimizer, "population": tun.population,
         "generations": tun.generations, "crossover_rate": tun.crossover_rate,
@@ -637,7 +646,9 @@ def scenario_from_dict(d: dict, source: str = "<dict>", base_dir: Path | None = 
         "tournament_size": tun.tournament_size, "seed": tun.seed, "cost": tun.cost,
         "robust_masses": list(tun.robust_masses), "robust_aggregate": tun.robust_aggregate,
         "pilot_aware": tun.pilot_aware,
-        "bounds": {k: list(v) for k, v in bounds.items()},
+        # Only the groups the file sets: the others follow the defaults (which depend on
+        # whether the pilot is in the loop), so that overrides re-resolve them.
+        "bounds": {k: list(bounds[k]) for k in bd},
     }
 
     return Scenario(

@@ -237,7 +237,7 @@ def simulate(
     start=None,
     hold: bool = True,
     torque_limit=None,
-    error_bound: float = 0.1,
+    error_bound: float = 0.5,
     weights=None,
 ) -> SimulationResult:
     """Run the closed loop once (C++, fixed-step RK4).
@@ -298,7 +298,7 @@ def simulate_batch(
     threads: Optional[int] = None,
     metrics: bool = False,
     torque_limit=None,
-    error_bound: float = 0.1,
+    error_bound: float = 0.5,
     weights=None,
 ):
     """Evaluate N gain vectors on one scenario in C++ on a pool of threads (GIL released).

@@ -42,12 +42,15 @@ Pilot-aware bounds (:data:`PILOT_BOUNDS`)
 -----------------------------------------
 With the pilot block of Eq. 44 in the loop (default T = 0.2 s, t_lag = 0.1 s), the error
 dynamics per axis are e'' + H_e(s) (kv e' + kp e) = 0, stable only for small gains: the lag
-alone needs kv > t_lag kp (Routh) and the delay shrinks the region further. A Nyquist scan
-of that loop shows it tolerates T = 0.2 s only for about kv in [0.5, 5] 1/s and kp below
-about 5 1/s^2 (e.g. kv = 1, kp = 0.5 tolerates 0.94 s; kv = 60, kp = 900: 17 ms). So
-pilot-aware tuning draws kv in [0.1, 10] 1/s and kp in [0.01, 10] 1/s^2 (the other genes
-keep their default bounds). A :class:`TuningProblem` with a pilot uses these bounds unless
-told otherwise.
+alone needs kv > t_lag kp (Routh) and the delay shrinks the region further. The loop
+tolerates T = 0.2 s only for about kv in [0.5, 5] 1/s and kp below about 5 1/s^2 (total
+delay tolerated: kv = 1, kp = 0.5: 0.94 s; kv = 2, kp = 1: 0.56 s; kv = 60, kp = 900: 17 ms).
+So pilot-aware tuning draws kv in [0.1, 5] 1/s and kp in [0.01, 5] 1/s^2 (the other genes
+keep their default bounds): 85 % of uniform draws of one axis are then stable with the
+default pilot, and 36 % of whole gene vectors (all six axes); with kv, kp up to 10 it would
+be 27 % and 0 %. A :class:`TuningProblem` with a pilot uses these bounds unless told
+otherwise, and gives cost inf to gains whose linearised loop is unstable with the pilot
+(``min_delay_margin``).
 
 Reading of Table I (MECHANISM.md)
 ---------------------------------
@@ -87,41 +90,40 @@ import numpy as np
 from deap import base, tools
 
 import hexapilot as hp
+from hexapilot.platform_io import platform_from_dict, platform_to_dict
 
 __all__ = [
     "AXES",
     "CONTROLLERS",
     "DEFAULT_BOUNDS",
+    "DEFAULT_EFFORT_WEIGHT",
+    "DEFAULT_POSITION_WEIGHT",
     "PILOT_BOUNDS",
     "STABILITY_INTERVALS",
-    "DEFAULT_POSITION_WEIGHT",
-    "DEFAULT_EFFORT_WEIGHT",
-    "GeneBounds",
-    "gene_names",
-    "gene_bounds",
-    "GASettings",
-    "Individual",
-    "select_tournament",
-    "crossover_arithmetic",
-    "mutate_uniform",
-    "vary",
-    "TuningProblem",
+    "CostLandscape",
     "DaskEvaluator",
-    "platform_to_dict",
-    "platform_from_dict",
-    "mass_variants",
-    "TuningResult",
+    "GASettings",
+    "GeneBounds",
+    "Individual",
     "TuningInterrupted",
+    "TuningProblem",
+    "TuningResult",
+    "comparison_table",
+    "convergence",
+    "cost_landscape",
+    "crossover_arithmetic",
+    "delay_margins",
+    "format_comparison",
+    "gene_bounds",
+    "gene_names",
+    "linearized_gains",
+    "load_checkpoint",
+    "mass_variants",
+    "mutate_uniform",
+    "select_tournament",
     "tune",
     "tune_cmaes",
-    "load_checkpoint",
-    "convergence",
-    "comparison_table",
-    "format_comparison",
-    "CostLandscape",
-    "cost_landscape",
-    "linearized_gains",
-    "delay_margins",
+    "vary",
 ]
 
 # --------------------------------------------------------------------------------------------
@@ -146,8 +148,8 @@ DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
 
 PILOT_BOUNDS: dict[str, tuple[float, float]] = {
     **DEFAULT_BOUNDS,
-    "kv": (0.1, 10.0),  # 1/s: the pilot loop tolerates T = 0.2 s for kv ~ 0.5..5
-    "kp": (0.01, 10.0),  # 1/s^2: ... and kp below ~5
+    "kv": (0.1, 5.0),  # 1/s: the pilot loop tolerates T = 0.2 s for kv ~ 0.5..5
+    "kp": (0.01, 5.0),  # 1/s^2: ... and kp below ~5
 }
 """Pilot-aware bounds: admit the small gains that survive the default pilot (module doc)."""
 
@@ -157,7 +159,7 @@ STABILITY_INTERVALS: dict[str, tuple[float, float]] = {"alpha1": (0.5, 1.0), "al
 DEFAULT_POSITION_WEIGHT = 100.0
 """Composite cost: weight of the weighted RMS position error, 1/s (module doc of the cost)."""
 
-DEFAULT_EFFORT_WEIGHT = 1e-3
+DEFAULT_EFFORT_WEIGHT = 1.0
 """Composite cost: weight of the summed integral of squared torque, (m/s) / (N^2 m^2 s)."""
 
 
@@ -459,29 +461,6 @@ def vary(
 # --------------------------------------------------------------------------------------------
 
 
-def platform_to_dict(platform: hp.Platform) -> dict[str, Any]:
-    """All parameters of a Platform as ``{name: float or nested list}`` (JSON-serialisable).
-
-    Iterates over :attr:`hexapilot.Platform.parameter_names`, so it never retypes a value.
-    """
-    out = {}
-    for name in hp.Platform.parameter_names:
-        value = getattr(platform, name)
-        out[name] = np.asarray(value, dtype=float).tolist() if np.ndim(value) else float(value)
-    return out
-
-
-def platform_from_dict(params: Mapping[str, Any]) -> hp.Platform:
-    """Rebuild a Platform from :func:`platform_to_dict`'s output (validated by Platform)."""
-    platform = hp.Platform.default()
-    known = set(hp.Platform.parameter_names)
-    for name, value in params.items():
-        if name not in known:
-            raise ValueError(f"platform: unknown parameter {name!r}")
-        setattr(platform, name, np.asarray(value, dtype=float) if np.ndim(value) else value)
-    return platform
-
-
 def mass_variants(
     masses: Sequence[float] = (1.5, 1.8, 5.0), base_platform: hp.Platform | None = None
 ) -> list[hp.Platform]:
@@ -518,6 +497,8 @@ def _make_pilot(pilot: Any) -> Any:
 
 
 _COSTS = ("paper", "composite")
+PILOT_ERROR_BOUND = 0.3
+"""Default error bound [m] of a TuningProblem with a pilot (see TuningProblem)."""
 _AGGREGATES = ("max", "mean")
 
 
@@ -531,11 +512,11 @@ class TuningProblem:
     Parameters
     ----------
     controller : {"ctc", "nct"}
-    trajectory : str or (t, u)
+    trajectory : str, (t, u) or hp.Trajectory
         A scenario name of :func:`hexapilot.trajectory` ("path1", "path2", "path3", "step",
         "twist"), or tabulated arrays t (n,) [s] and u (n, 6) [m, rad]
         (:meth:`hexapilot.Trajectory.tabulated`). Names and arrays cross process boundaries
-        (Dask); trajectory objects would not.
+        (Dask); a Trajectory object works locally only (it does not pickle).
     plant : Platform, optional
         The simulated mechanism; default :meth:`hexapilot.Platform.default`.
     model : Platform, optional
@@ -549,6 +530,10 @@ class TuningProblem:
     pilot : hp.Pilot, mapping {"delay", "lag"}, (T, t_lag) or None
         Pilot block in the loop (Eqs. 44-45). With a pilot and no ``bounds``, the
         pilot-aware bounds :data:`PILOT_BOUNDS` are used.
+    start : None, "trajectory" or (u0 (6,), u0_dot (6,))
+        Initial state: None, at rest at the plant's home pose (the paper's runs: path 1
+        then starts with a velocity error of 0.1 pi m/s on z); "trajectory", on the desired
+        trajectory at t = 0 (no initial error); or explicit arrays [m, rad, m/s, rad/s].
     hold : bool
         Passed to simulate_batch (zero-order hold of the torque over a step).
     bounds : GeneBounds, mapping, array (G, 2) or None
@@ -558,9 +543,7 @@ class TuningProblem:
         ``F + position_weight * sum_n w_n rms(e_n) + effort_weight * sum_n int tau_n^2 dt``,
         from simulate_batch(metrics=True); w_n = :func:`hexapilot.cost_weights` (1 for the
         translations, the platform radius 0.15 m for the angles) so the position term is in
-        m. ``position_weight`` is in 1/s (default 100: 1 mm RMS costs 0.1 m/s, a third of
-        the unavoidable F = 0.314 m/s of path 1's initial velocity error);
-        ``effort_weight`` in (m/s) / (N^2 m^2 s) (default 1e-3).
+        m. See :func:`composite_cost` for the default weights and why.
     position_weight, effort_weight : float
         Weights of the composite cost (ignored by "paper").
     plants : sequence of Platform, optional
@@ -572,8 +555,18 @@ class TuningProblem:
         Threads of simulate_batch (None: all cores). Results do not depend on it.
     torque_limit : float, optional
         Passed to simulate_batch [N m].
-    error_bound : float
-        Passed to simulate_batch: a run whose error exceeds it fails (cost inf).
+    error_bound : float, optional
+        Passed to simulate_batch: a run whose weighted error exceeds it [m] fails (cost
+        inf). None: simulate_batch's default (0.1 m) without a pilot, and 0.3 m with one:
+        from rest on path 1 the default pilot sees nothing for 0.2 s while the desired pose
+        rises at 0.31 m/s, so even gains it tolerates (kv = 2, kp = 1) reach 0.17 m of error
+        and would all fail at 0.1 m.
+    min_delay_margin : float, optional
+        With a pilot: gene vectors whose linearised loop (:func:`delay_margins`) has, on some
+        axis, a delay margin below this [s] get cost inf without being simulated. None: 0 s
+        with a pilot (every axis stable with it), no check without one. Why: on path 1 only z
+        is excited, so an unstable x, y or angle loop grows from round-off and never shows in
+        a 4 s run; without this check the GA happily returns such gains.
     """
 
     controller: str = "nct"
@@ -583,6 +576,7 @@ class TuningProblem:
     t_span: float | None = None
     dt: float = 1e-3
     pilot: Any = None
+    start: Any = None
     hold: bool = True
     bounds: Any = None
     cost: str = "paper"
@@ -592,7 +586,8 @@ class TuningProblem:
     aggregate: str = "max"
     threads: int | None = None
     torque_limit: float | None = None
-    error_bound: float = 0.5
+    error_bound: float | None = None
+    min_delay_margin: float | None = None
 
     def __post_init__(self) -> None:
         self.controller = _check_controller(self.controller)
@@ -615,9 +610,29 @@ class TuningProblem:
         if self.model is None:
             self.model = self.plant
         self.pilot = _make_pilot(self.pilot)
+        if self.error_bound is None and self.pilot is not None:
+            self.error_bound = PILOT_ERROR_BOUND
+        if self.min_delay_margin is None and self.pilot is not None:
+            self.min_delay_margin = 0.0
+        if self.start is not None and not (
+            isinstance(self.start, str) and self.start == "trajectory"
+        ):
+            if isinstance(self.start, str):
+                raise ValueError(
+                    f"start: expected None, 'trajectory' or (u0, u0_dot), got {self.start!r}"
+                )
+            u0, u0_dot = (np.asarray(a, dtype=float) for a in self.start)
+            if u0.shape != (6,) or u0_dot.shape != (6,):
+                raise ValueError(
+                    f"start: expected two (6,) arrays, got {u0.shape} and {u0_dot.shape}"
+                )
+            self.start = (u0, u0_dot)
         self.bounds = gene_bounds(self.controller, self.bounds, pilot_aware=self.pilot is not None)
         if isinstance(self.trajectory, str):
             self._trajectory = hp.trajectory(self.trajectory)
+            self._tabulated = None
+        elif isinstance(self.trajectory, hp.Trajectory):
+            self._trajectory = self.trajectory  # local use only: it does not pickle
             self._tabulated = None
         else:
             t, u = self.trajectory
@@ -640,6 +655,12 @@ class TuningProblem:
         return self.plants if self.plants is not None else [self.plant]
 
     def _batch(self, plant: Any, genes: np.ndarray, metrics: bool) -> Any:
+        optional = {} if self.error_bound is None else {"error_bound": self.error_bound}
+        if isinstance(self.start, str):
+            u0, u0_dot, _ = self._trajectory.evaluate(0.0)
+            start = (np.asarray(u0, dtype=float), np.asarray(u0_dot, dtype=float))
+        else:
+            start = self.start
         return hp.simulate_batch(
             plant,
             self.model,
@@ -649,11 +670,12 @@ class TuningProblem:
             t_span=self.t_span,
             dt=self.dt,
             pilot=self.pilot,
+            start=start,
             hold=self.hold,
             threads=self.threads,
             metrics=metrics,
             torque_limit=self.torque_limit,
-            error_bound=self.error_bound,
+            **optional,
         )
 
     def evaluate(self, genes: np.ndarray) -> np.ndarray:
@@ -672,21 +694,42 @@ class TuningProblem:
         genes = np.ascontiguousarray(genes, dtype=float)
         if genes.ndim != 2 or genes.shape[1] != self.n_genes:
             raise ValueError(f"genes: expected shape (N, {self.n_genes}), got {genes.shape}")
+        out = np.full(len(genes), np.inf)
+        keep = self.admissible(genes)
+        if not keep.any():
+            return out
         per_plant = []
         for plant in self._plants():
             if self.cost == "paper":
-                costs = np.asarray(self._batch(plant, genes, metrics=False), dtype=float)
+                costs = np.asarray(self._batch(plant, genes[keep], metrics=False), dtype=float)
             else:
                 costs = composite_cost(
-                    self._batch(plant, genes, metrics=True),
+                    self._batch(plant, genes[keep], metrics=True),
                     hp.cost_weights(plant),
                     self.position_weight,
                     self.effort_weight,
                 )
             per_plant.append(np.where(np.isfinite(costs), costs, np.inf))
         stacked = np.vstack(per_plant)
-        out = stacked.max(axis=0) if self.aggregate == "max" else stacked.mean(axis=0)
-        return np.where(np.isfinite(out), out, np.inf)
+        agg = stacked.max(axis=0) if self.aggregate == "max" else stacked.mean(axis=0)
+        out[keep] = np.where(np.isfinite(agg), agg, np.inf)
+        return out
+
+    def admissible(self, genes: np.ndarray) -> np.ndarray:
+        """Rows of genes (N, G) that pass the ``min_delay_margin`` check: bool (N,)."""
+        genes = np.atleast_2d(np.asarray(genes, dtype=float))
+        if self.min_delay_margin is None:
+            return np.ones(len(genes), dtype=bool)
+        return np.array(
+            [
+                np.all(
+                    delay_margins(g, self.controller, self.pilot).delay_margin
+                    >= self.min_delay_margin
+                )
+                for g in genes
+            ],
+            dtype=bool,
+        )
 
     __call__ = evaluate
 
@@ -697,6 +740,11 @@ class TuningProblem:
         {"delay", "lag"}, a tabulated trajectory its arrays. :meth:`from_spec` inverts it.
         """
         spec = self._common_spec()
+        if isinstance(self.trajectory, hp.Trajectory):
+            raise TypeError(
+                "trajectory: a Trajectory object cannot cross process boundaries; give the "
+                "scenario name or the tabulated (t, u) arrays"
+            )
         if self._tabulated is None:
             spec["trajectory"] = {"name": self.trajectory}
         else:
@@ -712,7 +760,9 @@ class TuningProblem:
         reduced to its length and SHA-256, and without ``threads`` (results do not depend on
         it). Resuming a run compares this."""
         spec = self._common_spec()
-        if self._tabulated is None:
+        if isinstance(self.trajectory, hp.Trajectory):
+            spec["trajectory"] = {"object": repr(self.trajectory)}
+        elif self._tabulated is None:
             spec["trajectory"] = {"name": self.trajectory}
         else:
             t, u = self._tabulated
@@ -730,6 +780,9 @@ class TuningProblem:
             "t_span": self.t_span,
             "dt": self.dt,
             "pilot": _pilot_params(self.pilot),
+            "start": self.start
+            if self.start is None or isinstance(self.start, str)
+            else [self.start[0].tolist(), self.start[1].tolist()],
             "hold": self.hold,
             "bounds": self.bounds.to_dict(),
             "cost": self.cost,
@@ -738,6 +791,7 @@ class TuningProblem:
             "aggregate": self.aggregate,
             "torque_limit": self.torque_limit,
             "error_bound": self.error_bound,
+            "min_delay_margin": self.min_delay_margin,
         }
 
     @classmethod
@@ -760,6 +814,7 @@ class TuningProblem:
             t_span=spec["t_span"],
             dt=spec["dt"],
             pilot=spec["pilot"],
+            start=spec.get("start"),
             hold=spec["hold"],
             bounds=GeneBounds.from_dict(spec["controller"], spec["bounds"]),
             cost=spec["cost"],
@@ -769,7 +824,8 @@ class TuningProblem:
             aggregate=spec["aggregate"],
             threads=spec.get("threads"),
             torque_limit=spec["torque_limit"],
-            error_bound=spec["error_bound"],
+            error_bound=spec.get("error_bound"),
+            min_delay_margin=spec.get("min_delay_margin"),
         )
 
 
@@ -783,8 +839,22 @@ def composite_cost(
 
     ``cost + position_weight * rms_error @ weights + effort_weight * sum(torque_squared)``:
     Eq. 39's F [m/s], plus the weighted RMS error [m] times ``position_weight`` [1/s], plus
-    the summed integral of squared torque [N^2 m^2 s] times ``effort_weight``. Failed runs
-    (non-finite F) stay inf.
+    the summed integral of squared torque [N^2 m^2 s] times ``effort_weight``
+    [(m/s) / (N^2 m^2 s)]. Failed runs (non-finite F) stay inf.
+
+    Why these terms and default weights. From path 1's initial velocity error, F depends
+    (up to discretisation) only on each axis' damping ratio zeta = kv / (2 sqrt(kp)), not on
+    its bandwidth sqrt(kp) (:func:`cost_landscape`): minimising F alone drives kv to its upper
+    bound and kp to its lower one. The RMS error falls with bandwidth and the effort rises
+    with it, so together they fix it. ``position_weight = 100`` 1/s: 1 mm of weighted RMS
+    error costs 0.1 m/s, a third of path 1's unavoidable F ~ 0.31 m/s. ``effort_weight = 1``:
+    the effort term is mostly the gravity-holding torque (about 13 N^2 m^2 s on path 1,
+    the same for every gain, so it shifts the cost without changing the ranking); what the
+    gains change is a few tenths, comparable with the other terms. On path 1 (CTC, z axis,
+    the other genes at Table III's) the composite optimum over kv in [10, 250], kp in
+    [50, 10^4] is interior, kv ~ 80 1/s and kp ~ 480 1/s^2 (zeta ~ 1.8), where F alone
+    picks the corner kv = 250, kp = 50. With effort_weight <= 0.1 the effort no longer
+    counts and kv goes back to its bound.
 
     Parameters
     ----------
@@ -795,8 +865,10 @@ def composite_cost(
     f = np.asarray(metrics["cost"], dtype=float)
     rms = np.asarray(metrics["rms_error"], dtype=float)
     effort = np.asarray(metrics["torque_squared"], dtype=float)
-    total = f + position_weight * rms @ np.asarray(weights, dtype=float) + effort_weight * effort.sum(
-        axis=1
+    total = (
+        f
+        + position_weight * rms @ np.asarray(weights, dtype=float)
+        + effort_weight * effort.sum(axis=1)
     )
     return np.where(np.isfinite(f) & np.isfinite(total), total, np.inf)
 
@@ -862,7 +934,7 @@ class DaskEvaluator:
     def __enter__(self) -> DaskEvaluator:
         return self
 
-    def __exit__(self, *exc: Any) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
 
@@ -951,11 +1023,13 @@ def _logbook_from_records(records: Sequence[Mapping[str, Any]], extra=()) -> too
 
 def _logbook_csv(logbook: tools.Logbook) -> str:
     buf = io.StringIO()
-    header = list(logbook.header) if logbook.header else sorted(logbook[0]) if logbook else []
+    header = list(logbook.header)
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(header)
-    for rec in logbook:
-        writer.writerow([repr(rec.get(k)) if isinstance(rec.get(k), float) else rec.get(k) for k in header])
+    for rec in logbook:  # repr: floats round-trip exactly (nan, inf as such)
+        writer.writerow(
+            [repr(v) if isinstance(v, float) else v for v in (rec.get(k) for k in header)]
+        )
     return buf.getvalue()
 
 
@@ -1059,11 +1133,12 @@ class TuningInterrupted(KeyboardInterrupt):
     Attributes
     ----------
     run_dir : Path or None
-    generation : int
-        Last generation saved (-1: the initial population, not yet evaluated).
+    generation : int or None
+        Last generation saved (-1: the initial population, not yet evaluated; None: no
+        run_dir, nothing saved).
     """
 
-    def __init__(self, message: str, run_dir: Path | None, generation: int):
+    def __init__(self, message: str, run_dir: Path | None, generation: int | None):
         super().__init__(message)
         self.run_dir = run_dir
         self.generation = generation
@@ -1166,7 +1241,9 @@ def _hof_from_json(items: Sequence[Mapping[str, Any]], maxsize: int) -> tools.Ha
 def _population_to_json(pop: Sequence[Individual]) -> dict[str, Any]:
     return {
         "genes": [list(ind) for ind in pop],
-        "costs": [_encode_cost(ind.fitness.values[0]) if ind.fitness.valid else None for ind in pop],
+        "costs": [
+            _encode_cost(ind.fitness.values[0]) if ind.fitness.valid else None for ind in pop
+        ],
     }
 
 
@@ -1224,7 +1301,7 @@ def _compare_config(saved: Mapping[str, Any], current: Mapping[str, Any], prefix
         if isinstance(a, Mapping) and isinstance(b, Mapping):
             _compare_config(a, b, prefix=f"{name}.")
         elif a != b:
-            shown = lambda v: (repr(v) if len(repr(v)) < 80 else repr(v)[:77] + "...")  # noqa: E731
+            shown = lambda v: repr(v) if len(repr(v)) < 80 else repr(v)[:77] + "..."
             raise ValueError(
                 f"resume: setting {name!r} differs from the checkpoint's "
                 f"(checkpoint {shown(a)}, now {shown(b)})"
@@ -1233,7 +1310,9 @@ def _compare_config(saved: Mapping[str, Any], current: Mapping[str, Any], prefix
 
 def _resolve(evaluate: Any, controller: str | None, bounds: Any, description: Any):
     """(callable, problem or None, controller, GeneBounds, description) from tune's inputs."""
-    problem = evaluate if isinstance(evaluate, TuningProblem) else getattr(evaluate, "problem", None)
+    problem = (
+        evaluate if isinstance(evaluate, TuningProblem) else getattr(evaluate, "problem", None)
+    )
     if problem is not None and not isinstance(problem, TuningProblem):
         problem = None
     if problem is not None:
@@ -1268,7 +1347,7 @@ def _pilot_extra(problem: TuningProblem | None, genes: np.ndarray) -> dict[str, 
         return {}
     extra: dict[str, Any] = {"pilot": _pilot_params(problem.pilot)}
     try:
-        extra["delay_margin"] = delay_margins(genes, problem.controller, problem.pilot)
+        extra["delay_margin"] = delay_margins(genes, problem.controller, problem.pilot).as_dict()
     except (AttributeError, NotImplementedError) as exc:
         warnings.warn(f"delay margin not reported: {exc}", stacklevel=3)
         extra["delay_margin"] = None
@@ -1358,7 +1437,9 @@ def tune(
         tournament_size=int(tournament_size),
         hall_of_fame=int(hall_of_fame),
     )
-    fn, problem, controller, bounds, description = _resolve(evaluate, controller, bounds, description)
+    fn, problem, controller, bounds, description = _resolve(
+        evaluate, controller, bounds, description
+    )
     dask_evaluator = None
     if scheduler is not None:
         if problem is None:
@@ -1370,7 +1451,9 @@ def tune(
             "optimizer": "ga",
             "controller": controller,
             "seed": int(seed),
-            "settings": {k: v for k, v in dataclasses.asdict(settings).items() if k != "generations"},
+            "settings": {
+                k: v for k, v in dataclasses.asdict(settings).items() if k != "generations"
+            },
             "bounds": bounds.to_dict(),
             "problem": dict(description) if description is not None else None,
             "version": hp.__version__,
@@ -1378,15 +1461,27 @@ def tune(
     )
     run_path = Path(run_dir) if run_dir is not None else None
     try:
-        return _run_ga(fn, problem, controller, bounds, settings, int(seed), config, run_path,
-                       resume, overwrite, progress)
+        return _run_ga(
+            fn,
+            problem,
+            controller,
+            bounds,
+            settings,
+            int(seed),
+            config,
+            run_path,
+            resume,
+            overwrite,
+            progress,
+        )
     finally:
         if dask_evaluator is not None:
             dask_evaluator.close()
 
 
-def _run_ga(fn, problem, controller, bounds, settings, seed, config, run_path, resume,
-            overwrite, progress) -> TuningResult:
+def _run_ga(
+    fn, problem, controller, bounds, settings, seed, config, run_path, resume, overwrite, progress
+) -> TuningResult:
     rng = random.Random(seed)
     stats = _statistics()
 
@@ -1416,6 +1511,11 @@ def _run_ga(fn, problem, controller, bounds, settings, seed, config, run_path, r
         saved = load_checkpoint(run_path)
         _compare_config(saved["config"], config)
         gen_done = int(saved["generation"])
+        if gen_done > settings.generations:
+            raise ValueError(
+                f"generations: the checkpoint is already at generation {gen_done}, "
+                f"beyond the {settings.generations} asked for"
+            )
         pop = _population_from_json(saved["population"])
         hof = _hof_from_json(saved["hall_of_fame"], settings.hall_of_fame)
         logbook = _logbook_from_records(saved["logbook"])
@@ -1442,8 +1542,14 @@ def _run_ga(fn, problem, controller, bounds, settings, seed, config, run_path, r
     if progress:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=settings.generations + 1, initial=max(gen_done + 1, 0), unit="gen",
-                   desc=f"GA {controller}", file=sys.stderr, dynamic_ncols=True)
+        bar = tqdm(
+            total=settings.generations + 1,
+            initial=max(gen_done + 1, 0),
+            unit="gen",
+            desc=f"GA {controller}",
+            file=sys.stderr,
+            dynamic_ncols=True,
+        )
     session_evals, session_t0 = 0, time.perf_counter()
 
     def advance(gen: int, nevals: int) -> None:
@@ -1452,8 +1558,9 @@ def _run_ga(fn, problem, controller, bounds, settings, seed, config, run_path, r
         session_evals += nevals
         hof.update(pop)
         record = stats.compile(pop)
-        logbook.record(gen=gen, nevals=nevals, evaluations=evaluations,
-                       best=hof[0].fitness.values[0], **record)
+        logbook.record(
+            gen=gen, nevals=nevals, evaluations=evaluations, best=hof[0].fitness.values[0], **record
+        )
         checkpoint(gen)
         if bar is not None:
             rate = session_evals / max(time.perf_counter() - session_t0, 1e-9)
@@ -1478,10 +1585,12 @@ def _run_ga(fn, problem, controller, bounds, settings, seed, config, run_path, r
         if bar is not None:
             bar.close()
         saved_gen = gen_done if run_path is not None else None
-        where = (f"checkpoint of generation {saved_gen} in {run_path}; resume with resume=True"
-                 if run_path is not None else "no run_dir, nothing saved")
-        raise TuningInterrupted(f"tuning interrupted: {where}", run_path,
-                                -2 if saved_gen is None else saved_gen) from exc
+        where = (
+            f"checkpoint of generation {saved_gen} in {run_path}; resume with resume=True"
+            if run_path is not None
+            else "no run_dir, nothing saved"
+        )
+        raise TuningInterrupted(f"tuning interrupted: {where}", run_path, saved_gen) from exc
     if bar is not None:
         bar.close()
 
@@ -1589,7 +1698,9 @@ def tune_cmaes(
     """
     import cma
 
-    fn, problem, controller, bounds, description = _resolve(evaluate, controller, bounds, description)
+    fn, problem, controller, bounds, description = _resolve(
+        evaluate, controller, bounds, description
+    )
     dask_evaluator = None
     if scheduler is not None:
         if problem is None:
@@ -1611,8 +1722,12 @@ def tune_cmaes(
             "optimizer": "cmaes",
             "controller": controller,
             "seed": int(seed),
-            "settings": {"evaluations": int(evaluations), "population": population,
-                         "sigma0": float(sigma0), "scale": scale},
+            "settings": {
+                "evaluations": int(evaluations),
+                "population": population,
+                "sigma0": float(sigma0),
+                "scale": scale,
+            },
             "bounds": bounds.to_dict(),
             "problem": dict(description) if description is not None else None,
             "version": hp.__version__,
@@ -1628,8 +1743,13 @@ def tune_cmaes(
     if progress:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=int(evaluations), unit="eval", desc=f"CMA-ES {controller}",
-                   file=sys.stderr, dynamic_ncols=True)
+        bar = tqdm(
+            total=int(evaluations),
+            unit="eval",
+            desc=f"CMA-ES {controller}",
+            file=sys.stderr,
+            dynamic_ncols=True,
+        )
     try:
         while not es.stop():
             xs = es.ask()
@@ -1640,9 +1760,14 @@ def tune_cmaes(
             es.tell(xs, np.where(np.isfinite(costs), costs, _CMA_PENALTY).tolist())
             n_evals += nevals
             hof.update(pop)
-            logbook.record(gen=gen, nevals=nevals, evaluations=n_evals,
-                           best=hof[0].fitness.values[0], sigma=float(es.sigma),
-                           **stats.compile(pop))
+            logbook.record(
+                gen=gen,
+                nevals=nevals,
+                evaluations=n_evals,
+                best=hof[0].fitness.values[0],
+                sigma=float(es.sigma),
+                **stats.compile(pop),
+            )
             gen += 1
             if bar is not None:
                 bar.set_postfix(best=f"{hof[0].fitness.values[0]:.5g}")
@@ -1668,8 +1793,10 @@ def tune_cmaes(
         population=genes,
         population_costs=costs,
         config=config,
-        extra={"stop": {k: _jsonable(v) for k, v in es.stop().items()},
-               **_pilot_extra(problem, np.array(best, dtype=float))},
+        extra={
+            "stop": {k: _jsonable(v) for k, v in es.stop().items()},
+            **_pilot_extra(problem, np.array(best, dtype=float)),
+        },
     )
     if run_dir is not None:
         result.save(run_dir)
@@ -1733,8 +1860,10 @@ def format_comparison(rows: Sequence[Mapping[str, float]]) -> str:
     if not rows:
         return ""
     names = [k for k in rows[0] if k != "evaluations"]
-    lines = ["| evaluations | " + " | ".join(names) + " |",
-             "| ---: | " + " | ".join("---:" for _ in names) + " |"]
+    lines = [
+        "| evaluations | " + " | ".join(names) + " |",
+        "| ---: | " + " | ".join("---:" for _ in names) + " |",
+    ]
     for row in rows:
         cells = ["" if math.isnan(row[n]) else f"{row[n]:.6g}" for n in names]
         lines.append(f"| {row['evaluations']} | " + " | ".join(cells) + " |")
@@ -1815,12 +1944,19 @@ def cost_landscape(
 
     Notes
     -----
-    From a velocity error e'(0) = v0 (path 1 starts at rest while z_d' = 0.1 pi m/s), the
-    cost of Eq. 39 on that axis is int |e''| dt >= |e'(t_end) - e'(0)| ~ |v0|, with equality
-    for any response whose e' decays monotonically (well damped). With the model equal to
-    the plant the closed loop is exactly e'' + kv e' + kp e = 0, so every well-damped
-    (kp, kv) pays about the same F = |v0| and the slice is nearly flat there: Eq. 39 alone
-    leaves the gains nearly undetermined. :meth:`CostLandscape.near_minimum` measures it.
+    What the slice shows for Eq. 39. Path 1 starts at rest while z_d' = 0.1 pi m/s, so the
+    z axis starts with a velocity error v0 = 0.314 m/s; with the model equal to the plant the
+    closed loop is e'' + kv e' + kp e = 0 (Eq. 28). Then int |e''| dt >= |e'(end) - e'(0)|
+    = v0, with near-equality for any heavily damped response; and since e(t) = (v0 / w)
+    f(w t; zeta) with w = sqrt(kp) and zeta = kv / (2 sqrt(kp)), F = v0 int |f''| depends on
+    zeta alone, not on the bandwidth w. Measured (CTC, path 1, z axis, the other genes at
+    Table III's): along zeta = 1, F stays within 0.384..0.420 m/s while kv goes from 10 to
+    250 (kp from 25 to 15625) and the RMS error falls from 6.95 mm to 0.05 mm; F falls with
+    zeta (0.56 at zeta = 0.5, 0.41 at 1, 0.35 at 2), and its minimum over kv in [10, 250],
+    kp in [50, 1e4] is the corner kv = 250, kp = 50 (F = 0.302). So Eq. 39 fixes the damping
+    and leaves the gains' scale nearly undetermined (what the GA returns is then set by the
+    bounds and by discretisation): the composite cost (:func:`composite_cost`) fixes it.
+    :meth:`CostLandscape.near_minimum` measures the flatness.
     """
     base = np.asarray(base_genes, dtype=float).reshape(-1)
     if not 0 <= int(axis) <= 5:
@@ -1870,11 +2006,17 @@ def linearized_gains(genes: Sequence[float], controller: str) -> tuple[np.ndarra
     return kp, kv
 
 
-def delay_margins(genes: Sequence[float], controller: str, pilot: Any) -> np.ndarray:
-    """Delay margin per axis [s] of tuned gains with a pilot, by :func:`hexapilot.delay_margin`.
+def delay_margins(genes: Sequence[float], controller: str, pilot: Any) -> Any:
+    """Stability margins of tuned gains with a pilot, by :func:`hexapilot.delay_margin`.
 
     The loop is e'' + H_e(s) (kv e' + kp e) = 0 per axis with the gains of
-    :func:`linearized_gains`; the meaning of the margin is hexapilot.delay_margin's.
+    :func:`linearized_gains`.
+
+    Returns
+    -------
+    hexapilot.DelayMargin
+        Per axis: crossover, phase margin, ``delay_margin`` (extra delay tolerated on top of
+        the pilot's T [s]; negative: unstable), ``stable``.
 
     Raises
     ------
@@ -1884,4 +2026,4 @@ def delay_margins(genes: Sequence[float], controller: str, pilot: Any) -> np.nda
     if not hasattr(hp, "delay_margin"):
         raise NotImplementedError("hexapilot.delay_margin is not available in this build")
     kp, kv = linearized_gains(genes, controller)
-    return np.asarray(hp.delay_margin(kp, kv, _make_pilot(pilot)), dtype=float)
+    return hp.delay_margin(kp, kv, _make_pilot(pilot))

@@ -21,7 +21,6 @@ namespace hexapilot {
 
 // One leg's share of the reduction (coordinates V_n = [beta_n gamma_n lambda_n]).
 struct LegDynamics {
-  Mat36 J;          // J_n = -A_vn^-1 A_un: dV_n/du (Eq. 20)
   Vec3 rates;       // V_n_dot = J_n u_dot [rad/s]
   Vec3 bias;        // c_n = -A_vn^-1 (A_dot q_dot)_n: V_n_ddot at u_ddot = 0 [rad/s^2]
   Mat3 M;           // M_n: the crank's and rod's inertia in V_n [kg m^2]

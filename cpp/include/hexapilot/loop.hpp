@@ -5,9 +5,10 @@
 // hold = true (default): the controller is sampled at t_k and its torque held over the step (a
 //   digital controller at 1/dt). hold = false: it is evaluated at every RK4 stage (the
 //   continuous-time law of the paper's analysis).
-// Cost (Eq. 39): F = sum_n w_n int |u_ddot_d,n - u_ddot_n| dt by the trapezoid rule over the
-//   samples t_k, where u_ddot at t_k is the plant's acceleration under the torque applied from
-//   t_k (RK4's first stage). Failure is an outcome: the run ends with a status and F = inf.
+// Cost (Eq. 39): F = sum_n w_n int |u_ddot_d,n - u_ddot_n| dt as the sum over the steps of
+//   dt * w . |u_ddot_d(t_k) - u_ddot(t_k)| (left rectangle rule), where u_ddot(t_k) is the plant's
+//   acceleration under the torque applied from t_k (RK4's first stage); int tau^2 dt likewise.
+//   Failure is an outcome: the run ends with a status and F = inf.
 #pragma once
 
 #include <string>
@@ -32,7 +33,7 @@ struct LoopSettings {
   Vec6 start_u = Vec6::Zero(), start_u_dot = Vec6::Zero();
   bool saturate = false;      // clip each crank torque to +-torque_limit
   Vec6 torque_limit = Vec6::Constant(INFINITY);  // [N m]
-  double error_bound = 0.1;   // divergence: max_n w_n |e_n| above this [m]
+  double error_bound = 0.5;   // divergence: max_n w_n |e_n| above this [m]
   bool use_weights = false;   // otherwise w = [1, 1, 1, r, r, r], r the plant's radius
   Vec6 weights = Vec6::Ones();
 };

@@ -1,0 +1,99 @@
+// Microbenchmarks of the core (Google Benchmark): IK, one reduced-dynamics evaluation, one
+// closed-loop step. A fixture holds the reference platform and a set of random reachable states.
+//   build: cmake -S . -B build-bench -DHEXAPILOT_BENCH=ON && cmake --build build-bench
+//   run:   build-bench/bench_core --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <random>
+#include <vector>
+
+#include "hexapilot/batch.hpp"
+#include "hexapilot/dynamics.hpp"
+#include "hexapilot/kinematics.hpp"
+#include "hexapilot/loop.hpp"
+
+using namespace hexapilot;
+
+namespace {
+
+struct States {
+  Platform platform;
+  std::vector<Vec6> u, u_dot;
+  States() {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> U(-1.0, 1.0);
+    Configuration c;
+    while (u.size() < 64) {
+      Vec6 x = platform.params().home_pose;
+      for (int i = 0; i < 3; ++i) x[i] += 0.03 * U(rng);
+      for (int i = 3; i < 6; ++i) x[i] += 0.1 * U(rng);
+      if (!inverse_kinematics(platform, x, c)) continue;
+      Vec6 v;
+      for (int i = 0; i < 6; ++i) v[i] = 0.3 * U(rng);
+      u.push_back(x);
+      u_dot.push_back(v);
+    }
+  }
+};
+
+const States& states() {
+  static const States s;
+  return s;
+}
+
+void BM_InverseKinematics(benchmark::State& st) {
+  const States& s = states();
+  Configuration c;
+  size_t i = 0;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(inverse_kinematics(s.platform, s.u[i++ & 63], c));
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_InverseKinematics);
+
+void BM_ReducedDynamics(benchmark::State& st) {
+  // Mbar, hbar, Bbar at a configuration from IK (Eq. 24): the per-evaluation figure.
+  const States& s = states();
+  std::vector<Configuration> cs(64);
+  for (int i = 0; i < 64; ++i) inverse_kinematics(s.platform, s.u[i], cs[i]);
+  ReducedDynamics d;
+  size_t i = 0;
+  for (auto _ : st) {
+    const size_t k = i++ & 63;
+    benchmark::DoNotOptimize(reduced_dynamics(s.platform, cs[k], s.u_dot[k], d));
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_ReducedDynamics);
+
+void BM_IKPlusReducedDynamics(benchmark::State& st) {
+  const States& s = states();
+  Configuration c;
+  ReducedDynamics d;
+  size_t i = 0;
+  for (auto _ : st) {
+    const size_t k = i++ & 63;
+    inverse_kinematics(s.platform, s.u[k], c);
+    benchmark::DoNotOptimize(reduced_dynamics(s.platform, c, s.u_dot[k], d));
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_IKPlusReducedDynamics);
+
+void BM_ClosedLoopPath1(benchmark::State& st) {
+  // CTC, hold, RK4, path1, 1 ms: items/s is closed-loop steps per second on one thread.
+  const Platform p;
+  Gains g;
+  const Controller ctrl(p, g);
+  const Trajectory traj = Trajectory::named("path1", p.params().home_pose);
+  LoopSettings s;
+  s.t_span = 1.0;
+  for (auto _ : st) benchmark::DoNotOptimize(run_loop(p, ctrl, traj, s).cost);
+  st.SetItemsProcessed(st.iterations() * 1000);
+}
+BENCHMARK(BM_ClosedLoopPath1)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
