@@ -320,7 +320,7 @@ def main(argv=None) -> int:
         f"| GA evaluations (`simulate_batch`, {batch} CTC runs of {hp_span:g} s) | evaluations/s |",
         "| --- | ---: |",
         f"| threads = 1 | {med['batch_1'] / (hp_span / DT):.1f} |",
-        f"| threads = 2 | {med['batch_2'] / (hp_span / DT):.1f} (x{ratio(rates, 'batch_2', 'batch_1'):.2f}) |",
+        f"| threads = 2 | {med['batch_2'] / (hp_span / DT):.1f} (per-repeat ratio to 1 thread: x{ratio(rates, 'batch_2', 'batch_1'):.2f}) |",
         "",
         f"Goals of issue 5: hexapilot >= 100x NumPy: {'met' if r_np >= 100 else 'NOT met'} ({r_np:.0f}x); "
         + (

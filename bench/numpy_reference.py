@@ -40,9 +40,11 @@ with dense matrices:
 Closed loop: CTC (Eq. 27) sampled once per step (zero-order hold), the plant (equal to the
 model) integrated with the classical fixed-step RK4. The controller's model evaluation at
 the start of a step is the plant's first RK4 stage and is computed once (four model
-evaluations per step), as hexapilot does. Cost (Eq. 39): trapezoid rule over the samples
+evaluations per step), as hexapilot does. Cost (Eq. 39): integrated over the samples
 of sum_n w_n |u_ddot_d,n - u_ddot_n|, with u_ddot at sample k the plant's acceleration
-under the torque applied from t_k, w = [1, 1, 1, r, r, r], r = 0.15 m.
+under the torque applied from t_k, w = [1, 1, 1, r, r, r], r = 0.15 m, summed with the
+left rectangle rule over the steps (hexapilot's rule; the trapezoid rule is an option of
+:func:`cost_eq39`).
 
 Run ``python bench/numpy_reference.py`` for one path-1 run and its timing.
 """
@@ -576,7 +578,8 @@ def simulate_ctc(
     -------
     dict
         ``t`` (n+1,), ``u``, ``u_dot``, ``u_ddot``, ``u_d``, ``u_d_dot``, ``u_d_ddot``,
-        ``tau`` (n+1, 6), and ``cost`` (Eq. 39, trapezoid rule over the samples).
+        ``tau`` (n+1, 6), ``cost`` (Eq. 39, left rectangle rule over the steps) and
+        ``cost_trapezoid`` (the same integral by the trapezoid rule).
     """
     kv = np.asarray(kv, dtype=float)
     kp = np.asarray(kp, dtype=float)
@@ -626,7 +629,9 @@ def simulate_ctc(
         u_dot = u_dot + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
 
     out["t"] = t
-    out["cost"] = cost_eq39(out["u_d_ddot"], out["u_ddot"], dt, cost_weights(params))
+    w = cost_weights(params)
+    out["cost"] = cost_eq39(out["u_d_ddot"], out["u_ddot"], dt, w, rule="left")
+    out["cost_trapezoid"] = cost_eq39(out["u_d_ddot"], out["u_ddot"], dt, w, rule="trapezoid")
     return out
 
 
@@ -636,10 +641,28 @@ def cost_weights(params: Params) -> np.ndarray:
     return np.array([1.0, 1.0, 1.0, r, r, r])
 
 
-def cost_eq39(u_d_ddot, u_ddot, dt: float, weights) -> float:
-    """F = sum_n w_n int |u_ddot_d - u_ddot| dt by the trapezoid rule over the samples, m/s."""
+def cost_eq39(u_d_ddot, u_ddot, dt: float, weights, rule: str = "left") -> float:
+    """F = sum_n w_n int |u_ddot_d,n - u_ddot_n| dt over the samples (Eq. 39), in m/s.
+
+    Parameters
+    ----------
+    u_d_ddot, u_ddot : array_like, shape (n+1, 6)
+        Desired and plant accelerations at t_0..t_n (u_ddot at t_k under the torque applied
+        from t_k).
+    dt : float
+        Step, s.
+    weights : array_like, shape (6,)
+        w_n (1 for translations, m for angles).
+    rule : {"left", "trapezoid"}
+        "left" (hexapilot's rule): dt * sum over the steps k = 0..n-1 of the integrand at
+        t_k. "trapezoid": dt * (sum over all samples - half the first and last).
+    """
     g = np.abs(np.asarray(u_d_ddot) - np.asarray(u_ddot)) @ np.asarray(weights)
-    return float(dt * (g.sum() - 0.5 * (g[0] + g[-1])))
+    if rule == "left":
+        return float(dt * g[:-1].sum())
+    if rule == "trapezoid":
+        return float(dt * (g.sum() - 0.5 * (g[0] + g[-1])))
+    raise ValueError(f"rule must be 'left' or 'trapezoid', got {rule!r}")
 
 
 PAPER_PATH1_CTC = np.array(

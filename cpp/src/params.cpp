@@ -127,11 +127,13 @@ void Platform::validate_and_precompute() {
   // The layout must reach the home pose, away from singularities.
   Configuration config;
   WorkspaceFailure failure;
-  require(inverse_kinematics(*this, p.home_pose, config, &failure),
-          "the layout cannot reach home_pose: " + failure.message());
+  // (Each check runs before its message is formatted: argument order is unspecified.)
+  const bool reachable = inverse_kinematics(*this, p.home_pose, config, &failure);
+  require(reachable, "the layout cannot reach home_pose: " + failure.message());
   ReducedDynamics dyn;
-  require(reduced_dynamics(*this, config, Vec6::Zero(), dyn),
-          "home_pose is a singular configuration: leg " + fmt("%.0f has A_vn condition number %.3g", dyn.worst_leg + 1, dyn.leg_condition));
+  const bool regular = reduced_dynamics(*this, config, Vec6::Zero(), dyn);
+  require(regular, "home_pose is a singular configuration: leg " +
+                       fmt("%.0f has A_vn condition number %.3g", dyn.worst_leg + 1, dyn.leg_condition));
   const double cb = bbar_condition(*this, dyn.Bbar);
   require(cb <= p.condition_limit, "home_pose is a singular configuration: Bbar condition number " + fmt("%.3g", cb));
 }

@@ -291,6 +291,21 @@ def test_closed_loop_equals_hexapilot(platform, numpy_run):
     assert res.cost == pytest.approx(numpy_run["cost"], rel=1e-9)
 
 
+def test_cost_rules():
+    """Eq. 39's quadrature on a known integrand: |a_d - a| = 1 + t, weights [1, 0, ...]."""
+    dt, n = 0.01, 100
+    t = dt * np.arange(n + 1)
+    a_d = np.zeros((n + 1, 6))
+    a = np.zeros((n + 1, 6))
+    a[:, 0] = -(1.0 + t)
+    w = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    # exact integral over [0, 1] is 1.5; the left rule misses dt/2 of the slope
+    assert nr.cost_eq39(a_d, a, dt, w, rule="trapezoid") == pytest.approx(1.5, rel=1e-13)
+    assert nr.cost_eq39(a_d, a, dt, w, rule="left") == pytest.approx(1.5 - dt / 2, rel=1e-13)
+    with pytest.raises(ValueError, match="rule"):
+        nr.cost_eq39(a_d, a, dt, w, rule="simpson")
+
+
 def test_closed_loop_reference_is_sensible(numpy_run, params):
     """CTC with an exact model: u_ddot = u_ddot_d + Kv e_dot + Kp e at every sample."""
     g = nr.PAPER_PATH1_CTC

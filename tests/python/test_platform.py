@@ -1,0 +1,278 @@
+"""The Platform's Python surface: parameters, kinematics, dynamics and bad input (issue 2).
+
+Checks compare with independent computations: MECHANISM.md's numbers, finite differences,
+the dense projection of the full model (the paper's Eqs. 21-24 literally), Lagrange's equations
+of the reduced coordinates, energy conservation and virtual work.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import hexapilot as hp
+
+RNG = np.random.default_rng(20261214)
+
+
+@pytest.fixture(scope="module")
+def p():
+    return hp.Platform.default()
+
+
+def random_poses(p, n, dx=0.04, da=0.15):
+    out = []
+    while len(out) < n:
+        u = p.home_pose + np.r_[RNG.uniform(-dx, dx, 3), RNG.uniform(-da, da, 3)]
+        try:
+            p.inverse_kinematics(u)
+        except hp.WorkspaceError:
+            continue
+        out.append(u)
+    return out
+
+
+# --- parameters -------------------------------------------------------------------------------
+
+
+def test_default_is_mechanism_md(p):
+    deg = np.radians
+    base = [-10, 10, 110, 130, 230, 250]
+    plat = [-50, 50, 70, 170, 190, 290]
+    np.testing.assert_allclose(p.base_joints, [[0.2 * math.cos(deg(a)), 0.2 * math.sin(deg(a)), 0] for a in base], atol=1e-15)
+    np.testing.assert_allclose(p.crank_axis_angles, deg(base), atol=1e-15)
+    np.testing.assert_allclose(p.platform_joints, [[0.15 * math.cos(deg(a)), 0.15 * math.sin(deg(a)), 0] for a in plat], atol=1e-15)
+    assert (p.crank_length, p.crank_mass, p.rod_length, p.rod_mass, p.platform_mass) == (0.18, 0.039, 0.30, 0.065, 1.5)
+    assert (p.crank_com, p.rod_com, p.gravity) == (0.09, 0.15, 9.81)
+    np.testing.assert_allclose(p.crank_inertia, [0, 0.039 * 0.18**2 / 12, 0.039 * 0.18**2 / 12])
+    np.testing.assert_allclose(p.rod_inertia, [0, 0.065 * 0.3**2 / 12, 0.065 * 0.3**2 / 12])
+    np.testing.assert_allclose(p.platform_inertia, np.diag([1.5 * 0.15**2 / 4, 1.5 * 0.15**2 / 4, 1.5 * 0.15**2 / 2]))
+    np.testing.assert_allclose(p.home_pose, [0, 0, 0.346, 0, 0, 0])
+    assert p.radius == pytest.approx(0.15)
+    np.testing.assert_allclose(hp.cost_weights(p), [1, 1, 1, 0.15, 0.15, 0.15])
+    assert hp.Platform().platform_mass == hp.Platform.default().platform_mass
+
+
+def test_every_parameter_is_a_validated_attribute():
+    p = hp.Platform()
+    for name in hp.Platform.parameter_names:
+        value = getattr(p, name)
+        setattr(p, name, value)  # round trip through the setter
+        np.testing.assert_array_equal(getattr(p, name), value)
+    p.platform_mass = 5.0
+    assert p.platform_mass == 5.0
+    with pytest.raises(ValueError, match="platform_mass"):
+        p.platform_mass = -1.0
+    assert p.platform_mass == 5.0  # unchanged on error
+    with pytest.raises(ValueError, match="crank_length"):
+        p.crank_length = 0.0
+    with pytest.raises(ValueError, match=r"cannot reach home_pose: leg 1: .* m longer"):
+        p.home_pose = [0, 0, 0.8, 0, 0, 0]  # out of reach
+    with pytest.raises(ValueError, match="base_joints must have shape"):
+        p.base_joints = np.zeros((5, 3))
+    with pytest.raises(TypeError, match="gravity"):
+        p.gravity = "strong"
+    # Arrays are handed out read-only: writing into a copy would silently change nothing.
+    with pytest.raises(ValueError, match="read-only"):
+        p.base_joints[0, 2] = 0.01
+
+
+def test_toml_round_trip_and_unknown_keys(tmp_path):
+    p = hp.Platform()
+    p.platform_mass = 2.25
+    p.platform_com = [0.0, 0.0, 0.02]
+    path = p.to_toml(tmp_path / "platform.toml")
+    q = hp.Platform.from_toml(path)
+    for name in hp.Platform.parameter_names:
+        np.testing.assert_array_equal(getattr(q, name), getattr(p, name))
+    (tmp_path / "bad.toml").write_text("[platform]\nplatform_mas = 2.0\n")
+    with pytest.raises(ValueError, match="platform_mas"):
+        hp.Platform.from_toml(tmp_path / "bad.toml")
+    (tmp_path / "neg.toml").write_text("[platform]\nrod_mass = -2.0\n")
+    with pytest.raises(ValueError, match="rod_mass"):
+        hp.Platform.from_toml(tmp_path / "neg.toml")
+
+
+# --- kinematics --------------------------------------------------------------------------------
+
+
+def test_home_angles(p):
+    q = np.degrees(p.inverse_kinematics(p.home_pose))
+    np.testing.assert_allclose(q[6:12], -51.636, atol=1e-3)
+    np.testing.assert_allclose(q[12:18], [-68.243, 68.243] * 3, atol=1e-3)
+    np.testing.assert_allclose(q[18:24], -69.754, atol=1e-3)
+
+
+def test_loop_closure_and_forward_kinematics(p):
+    for u in random_poses(p, 100):
+        q = p.inverse_kinematics(u)
+        assert np.abs(p.loop_closure(q)).max() < 1e-12
+        np.testing.assert_allclose(p.forward_kinematics(q[6:12]), u, atol=1e-11)
+        # Warm start from a nearby guess converges to the same pose.
+        np.testing.assert_allclose(p.forward_kinematics(q[6:12], guess=u + 0.001), u, atol=1e-11)
+
+
+def test_constraint_jacobian_and_partitions(p):
+    h = 1e-6
+    for u in random_poses(p, 5):
+        q = p.inverse_kinematics(u)
+        A = p.constraint_jacobian(q)
+        assert A.shape == (18, 24)
+        fd = np.column_stack([(p.loop_closure(q + h * e) - p.loop_closure(q - h * e)) / (2 * h) for e in np.eye(24)])
+        np.testing.assert_allclose(A, fd, atol=1e-8)
+        # Eqs. 19-20 with the partitions: A_u (u), A_v1 (beta), A_v2 (gamma, lambda).
+        A_u, A_v1, A_v2 = A[:, :6], A[:, 6:12], A[:, 12:]
+        u_dot = RNG.uniform(-0.3, 0.3, 6)
+        V_dot = -np.linalg.solve(np.hstack([A_v1, A_v2]), A_u @ u_dot)
+        dq = (p.inverse_kinematics(u + h * u_dot) - p.inverse_kinematics(u - h * u_dot)) / (2 * h)
+        np.testing.assert_allclose(V_dot, dq[6:], atol=1e-7)
+        np.testing.assert_allclose(p.dependent_rates(u, u_dot), V_dot, atol=1e-12)
+        # Eq. 19: from the crank rates back to (u_dot, V2_dot).
+        back = -np.linalg.solve(np.hstack([A_u, A_v2]), A_v1 @ V_dot[:6])
+        np.testing.assert_allclose(back[:6], u_dot, atol=1e-10)
+
+
+# --- dynamics ----------------------------------------------------------------------------------
+
+
+def test_reduced_equals_dense_projection_of_the_full_model(p):
+    for u in random_poses(p, 5):
+        u_dot = RNG.uniform(-0.3, 0.3, 6)
+        q = p.inverse_kinematics(u)
+        A = p.constraint_jacobian(q)
+        Ac = np.vstack([np.eye(6), -np.linalg.solve(A[:, 6:], A[:, :6])])  # A A^c = 0
+        q_dot = Ac @ u_dot
+        M, h, B, Adq = p.full_dynamics(q, q_dot)
+        np.testing.assert_allclose(M, M.T, atol=1e-15)
+        q_ddot0 = np.r_[np.zeros(6), -np.linalg.solve(A[:, 6:], Adq)]
+        Mbar, hbar, Bbar = p.reduced_dynamics(u, u_dot)
+        np.testing.assert_allclose(Mbar, Ac.T @ M @ Ac, rtol=1e-11, atol=1e-14)
+        np.testing.assert_allclose(hbar, Ac.T @ (h + M @ q_ddot0), rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(Bbar, Ac.T @ B, atol=1e-12)
+        assert np.all(np.linalg.eigvalsh(Mbar) > 0)
+
+
+def test_hbar_is_lagrange_and_bbar_is_crank_jacobian(p):
+    eps = 1e-6
+    for u in random_poses(p, 4):
+        v = RNG.uniform(-0.3, 0.3, 6)
+        Mbar, hbar, Bbar = p.reduced_dynamics(u, v)
+        Mdot = np.zeros((6, 6))
+        lag = np.zeros(6)
+        for i, e in enumerate(np.eye(6) * eps):
+            dM = (p.reduced_dynamics(u + e, v)[0] - p.reduced_dynamics(u - e, v)[0]) / (2 * eps)
+            Mdot += dM * v[i]
+            lag[i] = (p.energy(u + e, v)[1] - p.energy(u - e, v)[1]) / (2 * eps) - 0.5 * v @ dM @ v
+        np.testing.assert_allclose(hbar, Mdot @ v + lag, rtol=0, atol=1e-7 * np.abs(hbar).max())
+        J = np.column_stack([(p.inverse_kinematics(u + e)[6:12] - p.inverse_kinematics(u - e)[6:12]) / (2 * eps) for e in np.eye(6) * eps])
+        np.testing.assert_allclose(Bbar, J.T, atol=1e-8)
+        np.testing.assert_allclose(p.crank_jacobian(u), J, atol=1e-8)
+
+
+def test_inverse_forward_energy(p):
+    for u in random_poses(p, 5):
+        v, a = RNG.uniform(-0.3, 0.3, 6), RNG.uniform(-3, 3, 6)
+        tau = p.inverse_dynamics(u, v, a)
+        np.testing.assert_allclose(p.forward_dynamics(u, v, tau), a, atol=1e-10)
+        T, U = p.energy(u, v)
+        Mbar = p.reduced_dynamics(u, v)[0]
+        assert T == pytest.approx(0.5 * v @ Mbar @ v, rel=1e-13)
+        assert U > 0
+
+
+def test_free_motion_conserves_energy(p):
+    u, v = p.home_pose.copy(), np.array([0.001, -0.002, 0.003, 0.01, -0.02, 0.03])
+    E0 = sum(p.energy(u, v))
+    acc = lambda x, xd: p.forward_dynamics(x, xd, np.zeros(6))  # noqa: E731
+    dt, drift = 1e-3, 0.0
+    for _ in range(150):
+        a1 = acc(u, v)
+        v2 = v + dt / 2 * a1
+        a2 = acc(u + dt / 2 * v, v2)
+        v3 = v + dt / 2 * a2
+        a3 = acc(u + dt / 2 * v2, v3)
+        v4 = v + dt * a3
+        a4 = acc(u + dt * v3, v4)
+        u, v = u + dt / 6 * (v + 2 * v2 + 2 * v3 + v4), v + dt / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+        drift = max(drift, abs(sum(p.energy(u, v)) - E0))
+    T = p.energy(u, v)[0]
+    assert T > 0.5 and drift < 1e-6 * T
+
+
+def test_static_torques_virtual_work_and_symmetry(p):
+    tau0 = p.inverse_dynamics(p.home_pose, np.zeros(6), np.zeros(6))
+    np.testing.assert_allclose(tau0, tau0[0], rtol=1e-12)
+    assert np.all(tau0 < 0)
+    # Virtual work: Bbar tau = dU/du, the gradient of the potential through the kinematics.
+    eps = 1e-6
+    gradU = [(p.energy(p.home_pose + e, np.zeros(6))[1] - p.energy(p.home_pose - e, np.zeros(6))[1]) / (2 * eps) for e in np.eye(6) * eps]
+    Bbar = p.reduced_dynamics(p.home_pose, np.zeros(6))[2]
+    np.testing.assert_allclose(Bbar @ tau0, gradU, atol=1e-7)
+    # Vertical load only: at home the total vertical force balances the weight of everything.
+    total = 1.5 + 6 * (0.039 + 0.065)
+    assert gradU[2] < 9.81 * total and gradU[2] > 9.81 * 1.5
+
+
+# --- bad input ---------------------------------------------------------------------------------
+
+
+def test_workspace_error_names_legs_and_gap(p):
+    u = p.home_pose + [0, 0, 0.2, 0, 0, 0]
+    with pytest.raises(hp.WorkspaceError, match=r"leg 1: .* 0\.\d+ m longer") as info:
+        p.inverse_kinematics(u)
+    assert isinstance(info.value, ValueError)
+    for n in range(1, 7):
+        assert f"leg {n}" in str(info.value)
+    with pytest.raises(hp.WorkspaceError):
+        p.reduced_dynamics(u, np.zeros(6))
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda p: p.inverse_kinematics([0, 0, 0.3]),
+        lambda p: p.inverse_kinematics(np.zeros((2, 6))),
+        lambda p: p.reduced_dynamics(p.home_pose, [0, 0, np.nan, 0, 0, 0]),
+        lambda p: p.forward_dynamics(p.home_pose, np.zeros(6), [np.inf] * 6),
+        lambda p: p.loop_closure(np.zeros(23)),
+        lambda p: p.forward_kinematics(np.zeros(7)),
+    ],
+)
+def test_bad_shapes_and_non_finite_are_value_errors(p, call):
+    with pytest.raises(ValueError, match=r"(u|u_dot|tau|q|beta) (must have shape|has a non-finite)"):
+        call(p)
+
+
+def test_non_numeric_is_type_error(p):
+    with pytest.raises(TypeError, match="u must be an array of numbers"):
+        p.inverse_kinematics("home")
+    with pytest.raises(TypeError, match="u_dot"):
+        p.energy(p.home_pose, {"a": 1})
+
+
+def test_singular_configuration_raises_with_condition():
+    p = hp.Platform()
+    legs, bbar = p.condition_numbers(p.home_pose)
+    assert np.all(np.isfinite(legs)) and 1 < bbar < 10
+    p.condition_limit = legs.max() * 1.0001  # just above home: a tilted pose exceeds it
+    tilted = p.home_pose + [0, 0, 0, 0.1, 0.05, 0]
+    with pytest.raises(hp.SingularConfigurationError, match=r"leg \d's A_vn has condition number") as info:
+        p.reduced_dynamics(tilted, np.zeros(6))
+    assert isinstance(info.value, ValueError)
+    assert info.value.condition > p.condition_limit
+
+
+def test_forward_kinematics_failure_is_clear(p):
+    with pytest.raises(hp.ForwardKinematicsError, match="did not converge|another assembly mode|outside"):
+        p.forward_kinematics(np.full(6, 1.5))
+    with pytest.raises(ValueError, match="max_iterations"):
+        p.forward_kinematics(np.zeros(6), max_iterations=0)
+
+
+def test_copies_are_independent():
+    import copy
+
+    p = hp.Platform()
+    q = copy.deepcopy(p)
+    q.platform_mass = 3.0
+    assert p.platform_mass == 1.5 and p.copy().platform_mass == 1.5
