@@ -506,8 +506,9 @@ def test_work_energy_on_the_twist(p):
     quadrature error, and W - dE is only RK4's error in the state (O(h^4)): within 1e-9 of
     the energy swing, and at least 8x smaller at half the step.
     hold=False: tau varies within the step, and W by the trapezoid rule on
-    P = tau . beta' (beta' = dependent_rates[:6]) has error <= (h^2/12) t max|P''|; checked
-    against that bound, with P'' from the samples."""
+    P = tau . beta' (beta' = dependent_rates[:6]) has, by Euler-Maclaurin, the error
+    (h^2/12) (P'(t) - P'(0)) + O(h^4); with P' from the samples, that correction must
+    account for 95% of the gap W_trap - dE (the rest is O(h^4) and the RK4 state error)."""
     traj = hp.trajectory("twist")
     T = 2.0
     gaps = []
@@ -529,11 +530,11 @@ def test_work_energy_on_the_twist(p):
     beta_dot = np.array([p.dependent_rates(u, v)[:6] for u, v in zip(res.u, res.u_dot)])
     P = np.einsum("ij,ij->i", res.tau, beta_dot)
     W = np.concatenate([[0.0], np.cumsum(0.5 * (P[1:] + P[:-1]) * dt)])
-    P2 = np.abs(np.diff(P, 2)).max() / dt ** 2
-    bound = dt ** 2 / 12 * T * P2
-    gap = np.abs(W - (E - E[0])).max()
-    assert gap <= 1.1 * bound, (gap, bound)
-    assert gap > bound / 100  # the quadrature really is the error source (not 0 by accident)
+    P_dot = np.gradient(P, dt, edge_order=2)
+    correction = dt ** 2 / 12 * (P_dot - P_dot[0])
+    gap = W - (E - E[0])
+    assert np.abs(gap).max() > 1e-6 * np.ptp(E)  # a real quadrature error, far above round-off
+    assert np.abs(gap - correction).max() < 0.05 * np.abs(gap).max()
 
 
 # --------------------------------------------------------------------------------------------
@@ -615,7 +616,8 @@ def test_torque_limit_clips_and_matters(p, hold):
     """The step from rest needs about 4.1 N m at t = 0 (kp e = 45 m/s^2 on top of gravity):
     with torque_limit = 1.5 N m every applied torque is within the limit, the first one is
     the unsaturated law clipped (same state at t = 0), the plant's recorded acceleration is
-    the one the clipped torque produces (forward dynamics), and the response is slower.
+    the one the clipped torque produces (forward dynamics), and the response is slower
+    (the error decaying from 5 cm stays larger at every later sample of the first 0.25 s).
     A per-actuator limit applies per actuator; a limit never reached changes nothing."""
     traj = hp.trajectory("step")
     free = hp.simulate(p, ctc(p), traj, t_span=0.5, hold=hold)
@@ -628,7 +630,8 @@ def test_torque_limit_clips_and_matters(p, hold):
     for k in (0, 20, 100):
         np.testing.assert_allclose(sat.u_ddot[k], p.forward_dynamics(sat.u[k], sat.u_dot[k], sat.tau[k]),
                                    rtol=1e-9, atol=1e-9)
-    assert np.abs(sat.e[50:, 2]).max() > 2 * np.abs(free.e[50:, 2]).max()
+    assert np.all(np.abs(sat.tau[:20]) == L)  # saturated for a while, not a single sample
+    assert np.all(sat.e[1:250, 2] > free.e[1:250, 2])
     limits = np.array([L, L, L, L, L, 2 * L])
     per = hp.simulate(p, ctc(p), traj, t_span=0.5, hold=hold, torque_limit=limits)
     assert np.all(np.abs(per.tau).max(axis=0) <= limits)
