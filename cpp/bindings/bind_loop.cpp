@@ -35,13 +35,11 @@ LoopSettings settings_from(const Platform& plant, const Trajectory& traj, const 
     s.pilot = py::cast<PilotParams>(pilot);
   }
   if (!start.is_none()) {
-    py::sequence seq;
-    try {
-      seq = py::cast<py::sequence>(start);
-    } catch (const py::cast_error&) {
-      throw py::type_error("start must be a pair (u0, u0_dot)");
-    }
-    if (py::len(seq) != 2) throw py::value_error("start must be a pair (u0, u0_dot)");
+    if (!PySequence_Check(start.ptr()) || py::isinstance<py::str>(start))
+      throw py::type_error("start must be a pair (u0, u0_dot), got " +
+                           std::string(py::str(py::type::of(start).attr("__name__"))));
+    const py::sequence seq = py::reinterpret_borrow<py::sequence>(start);
+    if (py::len(seq) != 2) throw py::value_error("start must be a pair (u0, u0_dot), got " + std::to_string(py::len(seq)) + " items");
     s.use_start = true;
     s.start_u = as_vector<6>(seq[0], "start[0] (u0)");
     s.start_u_dot = as_vector<6>(seq[1], "start[1] (u0_dot)");

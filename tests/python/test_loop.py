@@ -22,7 +22,7 @@ import hexapilot as hp
 
 G = 9.81
 KV, KP = 60.0, 900.0  # zeta = KV / (2 sqrt(KP)) = 1: critically damped, w_n = 30 rad/s
-NCT_SHAPE = dict(alpha1=0.9, alpha2=1.2, delta1=0.03, delta2=0.3)
+NCT_SHAPE = {"alpha1": 0.9, "alpha2": 1.2, "delta1": 0.03, "delta2": 0.3}
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +79,7 @@ def feedforward_torque_rate(p, traj, t, eps=1e-5):
     acceleration (central differences; relative error ~1e-9)."""
     out = np.empty((t.size, 6))
     for i, s in enumerate(t):
-        u, v, a = traj.evaluate(float(s))
+        u, v, _ = traj.evaluate(float(s))
         M, _, B = p.reduced_dynamics(u, v)
         tp = p.inverse_dynamics(*traj.evaluate(float(s) + eps))
         tm = p.inverse_dynamics(*traj.evaluate(float(s) - eps))
@@ -249,7 +249,7 @@ def test_mass_mismatch_on_path1(p, mass):
     assert res.ok, res.message
 
     def mzz(platform, t, e):
-        u, v, _ = traj.evaluate(float(t))
+        u = traj.evaluate(float(t))[0]
         return platform.reduced_dynamics(u - np.array([0, 0, e, 0, 0, 0]), np.zeros(6))[0][2, 2]
 
     def rhs(t, y):
@@ -316,7 +316,7 @@ def test_batch_equals_single_runs_whatever_the_threads(p, kind, pilot):
     plant = mismatch_plant(p, 2.0)
     pil = None if pilot is None else hp.Pilot(*pilot)
     traj = hp.trajectory("path2")
-    kw = dict(t_span=0.4, pilot=pil, hold=True)
+    kw = {"t_span": 0.4, "pilot": pil, "hold": True}
     c1 = hp.simulate_batch(plant, p, kind, traj, genes, threads=1, **kw)
     c2 = hp.simulate_batch(plant, p, kind, traj, genes, threads=2, **kw)
     singles = [hp.simulate(plant, hp.controller_from_genes(kind, p, g), traj, **kw) for g in genes]
