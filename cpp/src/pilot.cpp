@@ -71,8 +71,12 @@ void PilotFilter::advance(const Vec6& e, const Vec6& e_dot) {
   ring_e_[slot] = e;
   ring_e_dot_[slot] = e_dot;
   const Vec6 x_new = delayed(D_, false), x_dot_new = delayed(D_, true);
+  // The delayed derivative jumps at t = T (D >= 1) from the constant past's 0 to e_dot(0):
+  // over the step that ends there the lag's input is its left limit, 0. The lag's state is
+  // continuous; without a lag the output is the input's right value.
+  const Vec6 x_dot_left = (D_ > 0 && k_ == D_) ? Vec6::Zero() : x_dot_new;
   y_ = step_.a * y_ + step_.b1 * x_ + step_.b0 * x_new;
-  y_dot_ = step_.a * y_dot_ + step_.b1 * x_dot_ + step_.b0 * x_dot_new;
+  y_dot_ = lag_ > 0.0 ? Vec6(step_.a * y_dot_ + step_.b1 * x_dot_ + step_.b0 * x_dot_left) : x_dot_new;
   x_ = x_new;
   x_dot_ = x_dot_new;
 }
@@ -84,8 +88,10 @@ void PilotFilter::at_stage(double c, const Vec6& e_stage, const Vec6& e_dot_stag
     xs = e_stage;
     xs_dot = e_dot_stage;
   } else {
+    // (Within the step that ends at t = T the delayed derivative is still the past's 0.)
+    const bool before_jump = k_ - D_ + 1 == 0;
     xs = (1.0 - c) * delayed(D_, false) + c * delayed(D_ - 1, false);
-    xs_dot = (1.0 - c) * delayed(D_, true) + c * delayed(D_ - 1, true);
+    xs_dot = (1.0 - c) * delayed(D_, true) + (before_jump ? Vec6::Zero() : Vec6(c * delayed(D_ - 1, true)));
   }
   const Coefficients k = lag_coefficients(lag_, c * dt_);
   y = k.a * y_ + k.b1 * x_ + k.b0 * xs;

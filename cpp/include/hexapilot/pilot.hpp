@@ -4,7 +4,8 @@
 // Discretisation at the step dt (docs/pilot.md):
 // - The delay must be a whole number D of steps (else rejected): the delayed signal at sample k
 //   is the real error at sample k - D. Before t = 0 the delay line holds e(0), as if the error
-//   had been constant forever; so the delayed derivative is 0 there.
+//   had been constant forever; so the delayed derivative is 0 there, and jumps to e_dot(0) at
+//   t = T (the lag sees 0 over the step that ends at T, then e_dot(0)).
 // - The lag is integrated exactly for an input that is linear between samples (first-order
 //   hold), y_{k+1} = a y_k + b1 x_k + b0 x_{k+1}, a = exp(-dt/t_lag); t_lag = 0 gives y = x.
 //   Its state starts at its input's past value (e(0) for the error, 0 for its derivative).
