@@ -315,7 +315,8 @@ def simulate_batch(
         Worker threads (default: all cores). Results do not depend on it.
     metrics : bool
         Also return the scalar metrics.
-    Other parameters are those of :func:`simulate`.
+    t_span, dt, pilot, start, hold, torque_limit, error_bound, weights
+        As in :func:`simulate`, shared by every row.
 
     Returns
     -------
