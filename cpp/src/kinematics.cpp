@@ -53,28 +53,36 @@ bool inverse_kinematics(const Platform& platform, const Vec6& u, Configuration& 
                         WorkspaceFailure* failure) {
   const Params& p = platform.params();
   const double l = p.crank_length, lr = p.rod_length;
+  const double inv_2l = 0.5 / l, l2_minus_lr2 = l * l - lr * lr;
   config.u = u;
   platform_rotation(u, config.R_p, config.E);
-  const Vec3 r_p = u.head<3>();
+  const Mat3& R_p = config.R_p;
   bool ok = true;
   if (failure) failure->n_failed = 0;
   for (int n = 0; n < kLegs; ++n) {
     LegState& leg = config.legs[n];
-    const Vec3& e_r = platform.radial(n);
-    const Vec3& a_y = platform.crank_axis(n);
+    // e_r = [ca, sa, 0] and y_n = [-sa, ca, 0]: the crank's vertical plane (Eq. 11).
+    const double ca = platform.radial(n).x(), sa = platform.radial(n).y();
     // d = r_p + R_p p_n - b_n: base joint to platform joint (Eq. 10).
-    leg.P_rel = config.R_p * p.platform_joints[n];
-    const Vec3 d = r_p + leg.P_rel - p.base_joints[n];
-    // a cos(beta) + b sin(beta) = K: the rod's length condition |d - l x_n| = l'.
-    const double a = d.dot(e_r), b = -d.z();
+    const Vec3& p_n = p.platform_joints[n];
+    const Vec3& b_n = p.base_joints[n];
+    const double Px = R_p(0, 0) * p_n.x() + R_p(0, 1) * p_n.y() + R_p(0, 2) * p_n.z();
+    const double Py = R_p(1, 0) * p_n.x() + R_p(1, 1) * p_n.y() + R_p(1, 2) * p_n.z();
+    const double Pz = R_p(2, 0) * p_n.x() + R_p(2, 1) * p_n.y() + R_p(2, 2) * p_n.z();
+    leg.P_rel = Vec3(Px, Py, Pz);
+    const double dx = u[0] + Px - b_n.x(), dy = u[1] + Py - b_n.y(), dz = u[2] + Pz - b_n.z();
+    // a cos(beta) + b sin(beta) = K: the rod's length condition |d - l x_n| = l', with
+    // a = d.e_r, b = -d_z; e = d.y_n is the component out of the crank's plane.
+    const double a = ca * dx + sa * dy, b = -dz, e = ca * dy - sa * dx;
     const double rho2 = a * a + b * b;
-    const double K = (d.squaredNorm() + l * l - lr * lr) / (2.0 * l);
+    const double d2 = rho2 + e * e;
+    const double K = (d2 + l2_minus_lr2) * inv_2l;
     const double disc = rho2 - K * K;
     if (!(disc >= 0.0) || !(rho2 > 0.0)) {
       ok = false;
       if (failure) {
         // Reach of the crank tip circle from the platform joint: [d_min, d_max].
-        const double rho = std::sqrt(rho2), dd = d.squaredNorm() + l * l;
+        const double rho = std::sqrt(rho2), dd = d2 + l * l;
         const double d_min = std::sqrt(std::fmax(dd - 2.0 * l * rho, 0.0));
         const double d_max = std::sqrt(dd + 2.0 * l * rho);
         const int i = failure->n_failed++;
@@ -85,24 +93,31 @@ bool inverse_kinematics(const Platform& platform, const Vec6& u, Configuration& 
       continue;
     }
     // beta = atan2(b, a) + acos(K / rho), its cos and sin without trig calls.
-    const double s = std::sqrt(disc);
-    leg.cb = (a * K - b * s) / rho2;
-    leg.sb = (b * K + a * s) / rho2;
+    const double s = std::sqrt(disc), inv_rho2 = 1.0 / rho2;
+    const double cb = (a * K - b * s) * inv_rho2, sb = (b * K + a * s) * inv_rho2;
+    // w = R_n^T rod / l' = [cg cl, sg cl, -sl] (Eqs. 13-14). With x_n = R_n e_x, z_n = R_n e_z:
+    // x_n.d = a cb + b sb = K and z_n.d = a sb - b cb = s, so l' w = [K - l, e, s].
+    const double wx = K - l, wy = e;
+    const double q = std::sqrt(wx * wx + wy * wy);  // l' cos(lambda)
+    leg.cb = cb;
+    leg.sb = sb;
+    leg.cl = q / lr;
+    leg.sl = -s / lr;
     leg.cg = 1.0;
     leg.sg = 0.0;
-    leg_axes(e_r, a_y, l, leg);
-    leg.rod = d - leg.crank;
-    leg.chain = d;
-    // w = R_n^T rod / l' = [cg cl, sg cl, -sl] (Eqs. 13-14).
-    const Vec3 x_n = leg.crank / l;
-    const double wx = x_n.dot(leg.rod) / lr, wy = a_y.dot(leg.rod) / lr, wz = leg.z_n.dot(leg.rod) / lr;
-    leg.cl = std::sqrt(wx * wx + wy * wy);
-    leg.sl = -wz;
-    if (leg.cl > 0.0) {
-      leg.cg = wx / leg.cl;
-      leg.sg = wy / leg.cl;
+    if (q > 0.0) {
+      const double inv_q = 1.0 / q;
+      leg.cg = wx * inv_q;
+      leg.sg = wy * inv_q;
     }
-    leg.y_r = -leg.sg * x_n + leg.cg * a_y;
+    // x_n = cb e_r - sb e_z, z_n = sb e_r + cb e_z, y_r = R_n Rz(gamma) e_y = -sg x_n + cg y_n.
+    const double xnx = cb * ca, xny = cb * sa, xnz = -sb;
+    leg.crank = Vec3(l * xnx, l * xny, l * xnz);
+    leg.y_n = platform.crank_axis(n);
+    leg.z_n = Vec3(sb * ca, sb * sa, cb);
+    leg.y_r = Vec3(-leg.sg * xnx - leg.cg * sa, -leg.sg * xny + leg.cg * ca, -leg.sg * xnz);
+    leg.chain = Vec3(dx, dy, dz);
+    leg.rod = leg.chain - leg.crank;
   }
   return ok;
 }

@@ -1,6 +1,5 @@
 #include "hexapilot/loop.hpp"
 
-#include <Eigen/Cholesky>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -10,6 +9,44 @@ namespace hexapilot {
 namespace {
 
 bool finite(const Vec6& v) { return v.allFinite(); }
+
+// x = M^-1 b for the symmetric positive definite 6x6 Mbar, by Cholesky M = L L^T from M's lower
+// triangle (as Eigen's LLT), unrolled for the fixed size: Eq. 24 solved for u_ddot.
+Vec6 cholesky_solve(const Mat6& M, const Vec6& b) {
+  double L[6][6], inv_diag[6];
+  #pragma GCC unroll 6
+  for (int j = 0; j < 6; ++j) {
+    double d = M(j, j);
+    #pragma GCC unroll 6
+    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
+    inv_diag[j] = 1.0 / std::sqrt(d);  // NaN if M is not positive definite: the run diverges
+    #pragma GCC unroll 6
+    for (int i = j + 1; i < 6; ++i) {
+      double x = M(i, j);
+      #pragma GCC unroll 6
+      for (int k = 0; k < j; ++k) x -= L[i][k] * L[j][k];
+      L[i][j] = x * inv_diag[j];
+    }
+  }
+  // L y = b, then L^T x = y.
+  double y[6];
+  #pragma GCC unroll 6
+  for (int i = 0; i < 6; ++i) {
+    double x = b[i];
+    #pragma GCC unroll 6
+    for (int k = 0; k < i; ++k) x -= L[i][k] * y[k];
+    y[i] = x * inv_diag[i];
+  }
+  Vec6 out;
+  #pragma GCC unroll 6
+  for (int i = 5; i >= 0; --i) {
+    double x = y[i];
+    #pragma GCC unroll 6
+    for (int k = i + 1; k < 6; ++k) x -= L[k][i] * out[k];
+    out[i] = x * inv_diag[i];
+  }
+  return out;
+}
 
 // Scratch space of one run: the plant's and the controller's configurations and models.
 struct Workspace {
@@ -32,7 +69,7 @@ class Loop {
     return RunStatus::ok;
   }
   Vec6 plant_acceleration(const Vec6& tau) const {
-    return ws_.dyn.Mbar.llt().solve(ws_.dyn.Bbar * tau - ws_.dyn.hbar);  // Eq. 24
+    return cholesky_solve(ws_.dyn.Mbar, ws_.dyn.Bbar * tau - ws_.dyn.hbar);  // Eq. 24
   }
 
   // Controller torque at (u, u_dot) seeing errors (e, e_dot); reuses the plant's model when the

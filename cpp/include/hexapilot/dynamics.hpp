@@ -46,6 +46,11 @@ struct ReducedDynamics {
 bool reduced_dynamics(const Platform& platform, const Configuration& config, const Vec6& u_dot,
                       ReducedDynamics& out);
 
+// The same reduction written plainly with Eigen's 3-vectors (the reference the tests hold the
+// optimised reduced_dynamics to, equal to round-off).
+bool reduced_dynamics_reference(const Platform& platform, const Configuration& config, const Vec6& u_dot,
+                                ReducedDynamics& out);
+
 // The platform's block of M and h (coordinates u).
 void platform_block(const Platform& platform, const Configuration& config, const Vec6& u_dot,
                     Mat6& M_p, Vec6& h_p);
