@@ -207,9 +207,12 @@ void run_washout(const WashoutParams& w, const Vec6& home, double g, double h, c
 
     // Record sample k: pose, rate and the acceleration held over [t_k, t_k+1).
     out.u.row(k) = uk.transpose();
+    // Written element by element: GCC 12's -Warray-bounds misreads Eigen's packet copy of a Vec3
+    // into a Vec6 on AVX2-only targets (-march=znver1).
     Vec6 ud, udd;
-    ud << v, tilt_dot[0] + hb_dot[0], tilt_dot[1] + hb_dot[1], hb_dot[2];
-    udd << a, ta[0] + ra[0], ta[1] + ra[1], ra[2];
+    for (int i = 0; i < 3; ++i) ud[i] = v[i], udd[i] = a[i];
+    ud[3] = tilt_dot[0] + hb_dot[0], ud[4] = tilt_dot[1] + hb_dot[1], ud[5] = hb_dot[2];
+    udd[3] = ta[0] + ra[0], udd[4] = ta[1] + ra[1], udd[5] = ra[2];
     out.u_dot.row(k) = ud.transpose();
     out.u_ddot.row(k) = udd.transpose();
     out.force_scaled.row(k) = fk.transpose();
