@@ -31,7 +31,11 @@ add_library(hexapilot_core STATIC
   cpp/src/loop.cpp
   cpp/src/batch.cpp
   cpp/src/lanes.cpp
-  cpp/src/washout.cpp)
+  cpp/src/washout.cpp
+  cpp/src/packets.cpp
+  cpp/src/udp.cpp
+  cpp/src/sequencer.cpp
+  cpp/src/adapter.cpp)
 target_include_directories(hexapilot_core PUBLIC cpp/include)
 target_link_libraries(hexapilot_core PUBLIC Eigen3::Eigen Threads::Threads)
 # -Wno-maybe-uninitialized: GCC 12 false positives inside its own AVX-512 intrinsics headers.
@@ -95,7 +99,10 @@ if(HEXAPILOT_TESTS)
     tests/cpp/test_loop.cpp
     tests/cpp/test_lanes.cpp
     tests/cpp/test_washout.cpp
-    tests/cpp/test_adaptive.cpp)
+    tests/cpp/test_adaptive.cpp
+    tests/cpp/test_packets.cpp
+    tests/cpp/test_sequencer.cpp
+    tests/cpp/test_adapter.cpp)
   target_link_libraries(hexapilot_tests PRIVATE hexapilot_core GTest::gtest_main)
   include(GoogleTest)
   gtest_discover_tests(hexapilot_tests DISCOVERY_TIMEOUT 120)
