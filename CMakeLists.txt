@@ -18,6 +18,7 @@ option(HEXAPILOT_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
+include(GNUInstallDirs)
 
 # The core: Eigen and the standard library only, no Python.
 add_library(hexapilot_core STATIC
@@ -36,7 +37,10 @@ add_library(hexapilot_core STATIC
   cpp/src/udp.cpp
   cpp/src/sequencer.cpp
   cpp/src/adapter.cpp)
-target_include_directories(hexapilot_core PUBLIC cpp/include)
+target_include_directories(hexapilot_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+                                                  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Installed as hexapilot::core (find_package(hexapilot)).
+set_target_properties(hexapilot_core PROPERTIES EXPORT_NAME core OUTPUT_NAME hexapilot)
 target_link_libraries(hexapilot_core PUBLIC Eigen3::Eigen Threads::Threads)
 # -Wno-maybe-uninitialized: GCC 12 false positives inside its own AVX-512 intrinsics headers.
 target_compile_options(hexapilot_core PRIVATE -Wall -Wextra -Wpedantic -Werror -Wno-maybe-uninitialized)
@@ -74,6 +78,23 @@ endforeach()
 if(TARGET hexapilot_lanes_w8)
   target_compile_options(hexapilot_lanes_w4 PRIVATE -mavx2 -mfma)
   target_compile_options(hexapilot_lanes_w8 PRIVATE -mavx512f -mavx2 -mfma -mprefer-vector-width=512)
+endif()
+
+# cmake --install: the core library, its headers and a CMake package, so that a C++ program
+# finds it with find_package(hexapilot) and links hexapilot::core (cpp/examples/). The Python
+# wheel installs only the extension (scikit-build sets SKBUILD).
+if(NOT SKBUILD)
+  include(CMakePackageConfigHelpers)
+  install(TARGETS hexapilot_core EXPORT hexapilotTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY cpp/include/hexapilot DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(EXPORT hexapilotTargets NAMESPACE hexapilot:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hexapilot)
+  configure_package_config_file(cmake/hexapilotConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/hexapilotConfig.cmake
+                                INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hexapilot)
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/hexapilotConfigVersion.cmake
+                                   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/hexapilotConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/hexapilotConfigVersion.cmake
+          DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hexapilot)
 endif()
 
 if(HEXAPILOT_PYTHON)

@@ -104,6 +104,7 @@ MotionCore::MotionCore(const Platform& platform, TickPipeline* pipeline, Hardwar
     throw std::invalid_argument(
         "the motion computer needs a cueing pipeline for MDA mode and for the simulated mechanism; "
         "without one only DOF mode with a hardware adapter runs");
+  watchdog_ticks_ = std::max(1L, std::lround(s_.sequencer.watchdog_time * s_.rate_hz));
   last_ref_ = Desired{park_, Vec6::Zero(), Vec6::Zero()};
   state_.u = park_;
   last_pose_ = park_;
@@ -262,11 +263,12 @@ void MotionCore::tick(bool missed, CommandRecord& out) {
     MotionCounters::bump(counters_.used);
   }
   host_ = upsampler_.value(tick_);
-  if (s_.mode == HostMode::mda) {
+  if (s_.mode == HostMode::mda)
     for (int i = 0; i < 3; ++i) out.aircraft_force[i] = host_[i], out.aircraft_rate[i] = host_[3 + i];
-  }
+  else
+    out.aircraft_force[2] = platform_.params().gravity;  // DOF: no aircraft motion, the neutral cue
   const double age = any_sample_ ? (tick_ - accepted_tick_) * dt_ : INFINITY;
-  const bool fresh = age < s_.sequencer.watchdog_time;
+  const bool fresh = any_sample_ && tick_ - accepted_tick_ < watchdog_ticks_;  // on the tick count
   host_age_ = age;
   if (fresh != fresh_) {
     if (fresh)

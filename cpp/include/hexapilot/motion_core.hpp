@@ -179,6 +179,7 @@ class MotionCore {
   Vec6 host_ = Vec6::Zero();  // the host's sample at this tick (upsampled)
   bool new_sample_ = false, any_sample_ = false, fresh_ = false, used_host_ = false;
   long accepted_tick_ = -1;
+  long watchdog_ticks_ = 1;  // watchdog_time in ticks
   int valid_run_ = 0;
   double host_age_ = INFINITY;
   uint32_t accepted_ = 0;

@@ -181,7 +181,8 @@ struct CommandRecord {
   Vec3 cue_force = Vec3::Zero();             // the washout's input this tick (after the fade) [m/s^2]
   Vec3 cue_rate = Vec3::Zero();              // [rad/s]
   // The motion at the pilot's head, pilot's frame [m/s^2, rad/s] (the viewer's names): the
-  // aircraft's (the host's sample at the loop's rate, before the fade; zero in DOF mode), the
+  // aircraft's (the host's sample at the loop's rate, before the fade; in DOF mode the
+  // neutral (0, 0, g), (0, 0, 0)), the
   // platform's (its achieved motion), and both through the otolith and canal models.
   Vec3 aircraft_force = Vec3::Zero(), aircraft_rate = Vec3::Zero();
   Vec3 platform_force = Vec3::Zero(), platform_rate = Vec3::Zero();
