@@ -152,10 +152,18 @@ void MotionComputer::loop() {
       recorder_->push_input(ir);
     }
     counters_.kernel_dropped.store(receiver_->kernel_dropped(), std::memory_order_relaxed);
+    // The operator's requests, recorded so that a replay applies them at the same tick.
     const int req = requests_.exchange(0);
-    if (req & 1) core_->request(HostCommand::engage);
-    if (req & 2) core_->request(HostCommand::park);
-    if (req & 4) core_->request(HostCommand::reset);
+    for (HostCommand c : {HostCommand::engage, HostCommand::park, HostCommand::reset}) {
+      const int bit = c == HostCommand::engage ? 1 : c == HostCommand::park ? 2 : 4;
+      if (!(req & bit)) continue;
+      core_->request(c);
+      EventRecord e;
+      e.tick = seq;
+      e.kind = EventKind::request;
+      e.code = static_cast<uint8_t>(c);
+      recorder_->push_event(e);
+    }
     const bool new_sample = core_->new_sample();
 
     // The tick, and the command out.

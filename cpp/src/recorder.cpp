@@ -275,6 +275,11 @@ void SessionRecorder::drain(bool final) {
       case EventKind::adapter:
         line += ", \"event\": \"adapter_error\"";
         break;
+      case EventKind::request: {
+        const char* names[] = {"none", "engage", "park", "reset"};
+        line += std::string(", \"event\": \"request\", \"command\": \"") + names[e.code & 3] + "\"";
+        break;
+      }
     }
     line += "}\n";
     if (f_events_) std::fputs(line.c_str(), f_events_);

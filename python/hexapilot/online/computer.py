@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 from hexapilot import _core
 from hexapilot.cueing.chain import default_controller, default_washout
+from hexapilot.io import jsonable
 
 __all__ = [
     "DEFAULT_SETTINGS",
@@ -24,7 +25,9 @@ __all__ = [
     "make_computer",
     "make_replay",
     "park_and_stop",
+    "replay_session",
     "run_session",
+    "session_platform",
 ]
 
 #: The host packet formats: FlightGear's native FDM (v24) and hexapilot's own.
@@ -106,7 +109,8 @@ def make_computer(
     controller = default_controller(platform) if controller is None else controller
     washout = default_washout(platform) if washout is None else washout
     record = {**DEFAULT_SETTINGS, **s, "actuator": dict(actuator) if actuator else None}
-    record["meta"] = dict(meta or {})
+    # What a replay needs to rebuild the computer: the platform itself, beside the caller's meta.
+    record["meta"] = {"platform": platform.to_dict(), **dict(meta or {})}
     return _core.MotionComputer(
         platform,
         controller,
@@ -116,7 +120,7 @@ def make_computer(
         out=str(out),
         realtime=realtime,
         actuator=dict(actuator) if actuator else None,
-        settings_json=json.dumps(record, default=str),
+        settings_json=json.dumps(jsonable(record), allow_nan=False),
         platform_name=platform_name,
         **s,
     )
@@ -235,3 +239,70 @@ def run_session(
         interrupted=interrupted,
         parked=parked,
     )
+
+
+def session_platform(summary: Mapping):
+    """The Platform a session ran (from session.json's settings.meta.platform), or None.
+
+    Parameters
+    ----------
+    summary : mapping
+        session.json's content.
+    """
+    d = (summary.get("settings") or {}).get("meta", {}).get("platform")
+    return None if d is None else _core.Platform.from_dict(d)
+
+
+def replay_session(session, platform=None, controller=None, washout=None):
+    """A recorded session's datagrams fed again at their recorded ticks, with the recorded
+    deadline misses, through the computer's tick (``_core.MotionReplay``): the commands it gives.
+
+    Parameters
+    ----------
+    session : Session
+        From :func:`~hexapilot.online.session.read_session`.
+    platform : Platform, optional
+        Default the session's own (:func:`session_platform`).
+    controller : Controller, optional
+        Default the platform's default controller (what ``serve`` runs).
+    washout : ClassicalWashout, optional
+        Default the platform's default washout.
+
+    Returns
+    -------
+    ndarray of COMMAND_DTYPE, one row per recorded tick
+    """
+    from hexapilot.online.packets import decode_commands
+
+    settings = dict(session.summary.get("settings") or {})
+    platform = session_platform(session.summary) if platform is None else platform
+    if platform is None:
+        raise ValueError(f"{session.folder}: session.json names no platform; pass platform=")
+    keys = {k: settings[k] for k in DEFAULT_SETTINGS if k in settings}
+    fmt = keys.pop("format", "fgnetfdm")
+    replay = make_replay(
+        platform,
+        format=fmt,
+        controller=controller,
+        washout=washout,
+        actuator=settings.get("actuator"),
+        **keys,
+    )
+    inputs, ticks = session.inputs, session.ticks
+    requests = {}
+    for e in session.events:
+        if e.get("event") == "request":
+            requests.setdefault(int(e["tick"]), []).append(e["command"])
+    n = min(len(session.commands), len(ticks))
+    out = bytearray()
+    i = 0
+    missed = False
+    for k in range(n):
+        for command in requests.get(k, ()):
+            replay.request(command)
+        while i < len(inputs) and int(inputs[i]["tick"]) == k:
+            replay.receive(session.datagram(i) if int(inputs[i]["size"]) <= 408 else b"\0" * int(inputs[i]["size"]))
+            i += 1
+        out += replay.tick(missed)
+        missed = bool(ticks[k]["missed"])
+    return decode_commands(bytes(out))
