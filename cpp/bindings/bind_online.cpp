@@ -32,7 +32,8 @@ py::dict sample_dict(const HostSample& s) {
 }
 
 py::tuple parsed(PacketReason r, const HostSample& s) {
-  return py::make_tuple(packet_reason_name(r), r == PacketReason::ok ? py::object(sample_dict(s)) : py::none());
+  return py::make_tuple(packet_reason_name(r),
+                        r == PacketReason::ok ? py::object(sample_dict(s)) : py::none());
 }
 
 py::dict command_dict(const CommandRecord& c) {
@@ -41,7 +42,8 @@ py::dict command_dict(const CommandRecord& c) {
   d["time"] = c.time;
   d["state"] = motion_state_name(c.state);
   d["fault"] = c.fault ? py::object(py::str(fault_cause_name(static_cast<FaultCause>(c.fault)))) : py::none();
-  d["limit"] = c.limit ? py::object(py::str(envelope_limit_name(static_cast<EnvelopeLimit>(c.limit)))) : py::none();
+  d["limit"] =
+      c.limit ? py::object(py::str(envelope_limit_name(static_cast<EnvelopeLimit>(c.limit)))) : py::none();
   d["input_seq"] = c.input_seq;
   d["flags"] = c.flags;
   d["crank_angle"] = c.crank_angle;
@@ -93,28 +95,44 @@ MotionSettings motion_settings(const py::dict& kw) {
   for (auto item : kw) {
     const std::string k = py::str(item.first);
     const py::handle v = item.second;
-    if (k == "rate") s.rate_hz = v.cast<double>();
-    else if (k == "format") s.format = format_of(v.cast<std::string>());
-    else if (k == "mode") s.mode = mode_of(v.cast<std::string>());
-    else if (k == "upsampling") s.upsampling = upsampling_of(v.cast<std::string>());
-    else if (k == "dof_frequency") s.dof_frequency = v.cast<double>();
-    else if (k == "packet_rate") s.packet_rate = v.cast<double>();
-    else if (k == "packet_burst") s.packet_burst = v.cast<double>();
-    else if (k == "max_reads_per_tick") s.max_reads_per_tick = v.cast<int>();
+    if (k == "rate")
+      s.rate_hz = v.cast<double>();
+    else if (k == "format")
+      s.format = format_of(v.cast<std::string>());
+    else if (k == "mode")
+      s.mode = mode_of(v.cast<std::string>());
+    else if (k == "upsampling")
+      s.upsampling = upsampling_of(v.cast<std::string>());
+    else if (k == "dof_frequency")
+      s.dof_frequency = v.cast<double>();
+    else if (k == "packet_rate")
+      s.packet_rate = v.cast<double>();
+    else if (k == "packet_burst")
+      s.packet_burst = v.cast<double>();
+    else if (k == "max_reads_per_tick")
+      s.max_reads_per_tick = v.cast<int>();
     else if (k == "translation_bounds") {
       const Vec3 b = as_vector<3>(v, "translation_bounds");
       q.translation = {b[0], b[1], b[2]};
     } else if (k == "rotation_bounds") {
       const Vec3 b = as_vector<3>(v, "rotation_bounds");
       q.rotation = {b[0], b[1], b[2]};
-    } else if (k == "fade_time") q.fade_time = v.cast<double>();
-    else if (k == "watchdog_time") q.watchdog_time = v.cast<double>();
-    else if (k == "engage_after") q.engage_after = v.cast<int>();
-    else if (k == "overrun_streak") q.overrun_streak = v.cast<int>();
-    else if (k == "envelope_margin") s.envelope.margin = v.cast<double>();
-    else if (k == "breach_tolerance") s.envelope.breach_tolerance = v.cast<double>();
-    else if (k == "park_on_command") s.envelope.park_on_command = v.cast<bool>();
-    else throw py::type_error("unknown motion computer setting '" + k + "'");
+    } else if (k == "fade_time")
+      q.fade_time = v.cast<double>();
+    else if (k == "watchdog_time")
+      q.watchdog_time = v.cast<double>();
+    else if (k == "engage_after")
+      q.engage_after = v.cast<int>();
+    else if (k == "overrun_streak")
+      q.overrun_streak = v.cast<int>();
+    else if (k == "envelope_margin")
+      s.envelope.margin = v.cast<double>();
+    else if (k == "breach_tolerance")
+      s.envelope.breach_tolerance = v.cast<double>();
+    else if (k == "park_on_command")
+      s.envelope.park_on_command = v.cast<bool>();
+    else
+      throw py::type_error("unknown motion computer setting '" + k + "'");
   }
   return s;
 }
@@ -131,10 +149,10 @@ py::dict default_settings() {
   d["packet_rate"] = s.packet_rate;
   d["packet_burst"] = s.packet_burst;
   d["max_reads_per_tick"] = s.max_reads_per_tick;
-  d["translation_bounds"] =
-      py::make_tuple(s.sequencer.translation.velocity, s.sequencer.translation.acceleration, s.sequencer.translation.jerk);
-  d["rotation_bounds"] =
-      py::make_tuple(s.sequencer.rotation.velocity, s.sequencer.rotation.acceleration, s.sequencer.rotation.jerk);
+  d["translation_bounds"] = py::make_tuple(
+      s.sequencer.translation.velocity, s.sequencer.translation.acceleration, s.sequencer.translation.jerk);
+  d["rotation_bounds"] = py::make_tuple(s.sequencer.rotation.velocity, s.sequencer.rotation.acceleration,
+                                        s.sequencer.rotation.jerk);
   d["fade_time"] = s.sequencer.fade_time;
   d["watchdog_time"] = s.sequencer.watchdog_time;
   d["engage_after"] = s.sequencer.engage_after;
@@ -167,8 +185,8 @@ struct Replay {
 // The washout and the pipeline's stages (always: the head motion and perception run on any
 // plant), and the simulated drive when `actuator` (a dict) is given.
 template <class T>
-void build_stages(T& t, const Controller& controller, const WashoutParams& washout, const py::object& actuator,
-                  double rate, const Vec3& head) {
+void build_stages(T& t, const Controller& controller, const WashoutParams& washout,
+                  const py::object& actuator, double rate, const Vec3& head) {
   const double dt = 1.0 / rate;
   const Params& p = t.platform.params();
   t.washout = std::make_unique<ClassicalWashout>(washout, p.home_pose, p.gravity, dt);
@@ -216,11 +234,13 @@ void init_online(py::module_& m) {
       [](const py::bytes& data) {
         const std::string b = data;
         HostSample s;
-        const PacketReason r = parse_fgnetfdm(reinterpret_cast<const uint8_t*>(b.data()), b.size(), PacketLimits(), s);
+        const PacketReason r =
+            parse_fgnetfdm(reinterpret_cast<const uint8_t*>(b.data()), b.size(), PacketLimits(), s);
         return parsed(r, s);
       },
       py::arg("data"),
-      "Parse a FlightGear native FDM packet (v24) into an MDA sample at the pilot's head (pilot's frame, SI): "
+      "Parse a FlightGear native FDM packet (v24) into an MDA sample at the pilot's head (pilot's frame, "
+      "SI): "
       "(reason, sample dict or None).");
   m.def(
       "decode_command_packet",
@@ -230,7 +250,8 @@ void init_online(py::module_& m) {
         if (!decode_command(reinterpret_cast<const uint8_t*>(b.data()), b.size(), c)) return py::none();
         return command_dict(c);
       },
-      py::arg("data"), "The C++ decoder of a command packet (a dict), or None for a wrong size, magic or version.");
+      py::arg("data"),
+      "The C++ decoder of a command packet (a dict), or None for a wrong size, magic or version.");
   m.def("motion_settings_defaults", &default_settings,
         "The motion computer's default settings, by the keyword names MotionComputer takes.");
 
@@ -241,9 +262,10 @@ settings_json="", platform_name="", **settings). ``actuator`` (a dict: delay [s]
 fail_after) runs the simulated drive instead of the simulated mechanism. ``settings`` are
 motion_settings_defaults()'s keys.)doc")
       .def(py::init([](const Platform& platform, const Controller& controller, const WashoutParams& washout,
-                       const std::string& listen, const std::string& send, const std::string& out, double duration,
-                       bool realtime, int priority, const py::object& head, const py::object& actuator,
-                       const std::string& settings_json, const std::string& platform_name, const py::kwargs& kw) {
+                       const std::string& listen, const std::string& send, const std::string& out,
+                       double duration, bool realtime, int priority, const py::object& head,
+                       const py::object& actuator, const std::string& settings_json,
+                       const std::string& platform_name, const py::kwargs& kw) {
              auto s = std::make_unique<Server>(Server{platform, nullptr, nullptr, nullptr, nullptr});
              ComputerSettings cs;
              cs.motion = motion_settings(kw);
@@ -267,12 +289,13 @@ motion_settings_defaults()'s keys.)doc")
            py::arg("settings_json") = "", py::arg("platform_name") = "")
       .def("start", [](Server& s) { s.computer->start(); })
       .def(
-          "request", [](Server& s, const std::string& c) { s.computer->request(command_of(c)); }, py::arg("command"),
-          "engage, park or reset, taken at the next tick.")
-      .def("stop", [](Server& s) {
-        py::gil_scoped_release release;
-        s.computer->stop();
-      })
+          "request", [](Server& s, const std::string& c) { s.computer->request(command_of(c)); },
+          py::arg("command"), "engage, park or reset, taken at the next tick.")
+      .def("stop",
+           [](Server& s) {
+             py::gil_scoped_release release;
+             s.computer->stop();
+           })
       .def(
           "wait",
           [](Server& s, double timeout) {
@@ -286,7 +309,9 @@ motion_settings_defaults()'s keys.)doc")
       .def_property_readonly("port", [](const Server& s) { return s.computer->port(); })
       .def_property_readonly("rate", [](const Server& s) { return s.computer->rate_hz(); })
       .def_property_readonly("host_age", [](const Server& s) { return s.computer->host_age(); })
-      .def("summary", [](const Server& s) { return s.computer->summary_json(); }, "session.json's content, now.")
+      .def(
+          "summary", [](const Server& s) { return s.computer->summary_json(); },
+          "session.json's content, now.")
       .def(
           "latest", [](const Server& s) { return command_dict(s.computer->latest_command()); },
           "The newest command the recorder has drained (a dict, decode_command's fields).");
@@ -302,11 +327,12 @@ receive(data) per datagram of a tick, then tick(missed) -> the command packet (b
              const MotionSettings ms = motion_settings(kw);
              const Vec3 h = head.is_none() ? default_head() : as_vector<3>(head, "head");
              build_stages(*r, controller, washout, actuator, ms.rate_hz, h);
-             r->core = std::make_unique<MotionCore>(r->platform, r->pipeline.get(), r->adapter.get(), ms, r->counters);
+             r->core = std::make_unique<MotionCore>(r->platform, r->pipeline.get(), r->adapter.get(), ms,
+                                                    r->counters);
              return r;
            }),
-           py::arg("platform"), py::arg("controller"), py::arg("washout"), py::kw_only(), py::arg("head") = py::none(),
-           py::arg("actuator") = py::none())
+           py::arg("platform"), py::arg("controller"), py::arg("washout"), py::kw_only(),
+           py::arg("head") = py::none(), py::arg("actuator") = py::none())
       .def(
           "receive",
           [](Replay& r, const py::bytes& data) {
@@ -315,7 +341,8 @@ receive(data) per datagram of a tick, then tick(missed) -> the command packet (b
           },
           py::arg("data"))
       .def(
-          "request", [](Replay& r, const std::string& c) { r.core->request(command_of(c)); }, py::arg("command"))
+          "request", [](Replay& r, const std::string& c) { r.core->request(command_of(c)); },
+          py::arg("command"))
       .def(
           "tick",
           [](Replay& r, bool missed) {

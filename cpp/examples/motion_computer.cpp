@@ -39,7 +39,9 @@ void play_host(uint16_t port, double seconds, double park_for, std::atomic<bool>
     s.mode = HostMode::dof;
     s.seq = k;
     s.time = t;
-    s.command = k == 10 ? HostCommand::engage : t > seconds - park_for ? HostCommand::park : HostCommand::none;
+    s.command = k == 10                  ? HostCommand::engage
+                : t > seconds - park_for ? HostCommand::park
+                                         : HostCommand::none;
     const double a = std::sin(w * t), b = std::cos(w * t);
     s.pose[0] = 0.02 * a, s.pose[2] = 0.02 * b - 0.02, s.pose[4] = 3.0 * kDeg * a;
     s.pose_rate[0] = 0.02 * w * b, s.pose_rate[2] = -0.02 * w * a, s.pose_rate[4] = 3.0 * kDeg * w * b;
@@ -101,7 +103,7 @@ int main(int argc, char** argv) {
   const bool engaged = summary.find("\"state\": \"engaged\"") != std::string::npos;
   const bool settled = computer.state() == MotionState::settled;
   const bool faulted = summary.find("\"faults\": []") == std::string::npos;
-  std::printf("engaged: %s, settled at the end: %s, faults: %s\n", engaged ? "yes" : "no", settled ? "yes" : "no",
-              faulted ? "yes" : "no");
+  std::printf("engaged: %s, settled at the end: %s, faults: %s\n", engaged ? "yes" : "no",
+              settled ? "yes" : "no", faulted ? "yes" : "no");
   return engaged && settled && !faulted ? 0 : 1;
 }

@@ -26,8 +26,9 @@ timespec to_timespec(int64_t ns) {
 constexpr std::size_t kPrefaultStack = 256 * 1024;
 
 void prefault_stack() {
-  volatile unsigned char buf[kPrefaultStack];
-  for (std::size_t i = 0; i < kPrefaultStack; i += 4096) buf[i] = 0;
+  unsigned char buf[kPrefaultStack];
+  std::memset(buf, 0, sizeof buf);
+  asm volatile("" : : "r"(buf) : "memory");  // keep the writes
 }
 
 SessionInfo session_info(const ComputerSettings& s) {
@@ -58,7 +59,8 @@ MotionComputer::MotionComputer(const Platform& platform, TickPipeline* pipeline,
   SessionInfo info = session_info(settings_);
   info.plant = adapter ? adapter->name() : "model";
   recorder_ = std::make_unique<SessionRecorder>(settings_.out, info, counters_);
-  core_ = std::make_unique<MotionCore>(platform_, pipeline, adapter, settings_.motion, counters_, this);
+  EventSink* sink = this;  // the private base, converted here where it is accessible
+  core_ = std::make_unique<MotionCore>(platform_, pipeline, adapter, settings_.motion, counters_, sink);
   datagram_ = std::make_unique<Datagram>();
   input_ = std::make_unique<InputRecord>();
 }

@@ -96,7 +96,7 @@ MotionCore::MotionCore(const Platform& platform, TickPipeline* pipeline, Hardwar
       neutral_(platform.params().home_pose),
       sequencer_((validate(settings), settings.sequencer), 1.0 / settings.rate_hz, platform.park_pose(),
                  platform.params().home_pose),
-      envelope_(platform, settings.envelope),
+      envelope_(platform, settings.envelope, 1.0 / settings.rate_hz, platform.park_pose()),
       upsampler_(settings.upsampling),
       dof_(settings.dof_frequency, 1.0 / settings.rate_hz),
       limiter_(settings.packet_rate, settings.packet_burst, 1.0 / settings.rate_hz) {

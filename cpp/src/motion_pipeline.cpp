@@ -69,7 +69,8 @@ void MotionPipeline::observe(const PlantState& state, const Vec3& aircraft_force
                              CommandRecord& out) {
   head_.evaluate(state.u, state.u_dot, state.u_ddot, out.platform_force, out.platform_rate);
   aircraft_.step(aircraft_force, aircraft_rate, out.perceived_aircraft_force, out.perceived_aircraft_rate);
-  platform_.step(out.platform_force, out.platform_rate, out.perceived_platform_force, out.perceived_platform_rate);
+  platform_.step(out.platform_force, out.platform_rate, out.perceived_platform_force,
+                 out.perceived_platform_rate);
 }
 
 }  // namespace hexapilot

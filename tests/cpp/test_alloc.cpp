@@ -206,7 +206,9 @@ long motion_ticks(MotionCore& core, long ticks, HostFormat format) {
         core.receive(pkt.data(), pkt.size());
       } else {
         h.seq = static_cast<uint32_t>(k);
-        h.command = k == 0 ? HostCommand::engage : k == ticks - 1500 ? HostCommand::park : HostCommand::none;
+        h.command = k == 0                          ? HostCommand::engage
+                    : k / 16 == (ticks - 1500) / 16 ? HostCommand::park
+                                                    : HostCommand::none;
         h.pose[0] = 0.01 * std::sin(0.003 * k);
         encode_host_packet(h, hx);
         core.receive(hx.data(), hx.size());

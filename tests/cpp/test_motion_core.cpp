@@ -147,7 +147,9 @@ TEST(MotionCore, HostilePacketsAreCountedByReasonAndNeverMoveThePlatform) {
   const Platform p;
   StandIn pipe(p);
   MotionCounters counters;
-  MotionCore core(p, &pipe, nullptr, fast_settings(HostFormat::fgnetfdm, HostMode::mda), counters);
+  MotionSettings s = fast_settings(HostFormat::fgnetfdm, HostMode::mda);
+  s.packet_rate = 1e4;  // three a tick here: not a flood
+  MotionCore core(p, &pipe, nullptr, s, counters);
   std::mt19937 rng(4);
   std::uniform_int_distribution<int> byte(0, 255);
   CommandRecord c;
@@ -229,7 +231,7 @@ TEST(MotionCore, HexapilotHostCommandsAndSequenceNumbers) {
   dof.seq = seq++;
   encode_host_packet(dof, pkt);
   EXPECT_EQ(core.receive(pkt.data(), pkt.size()), PacketReason::mode);  // not this computer's mode
-  for (long k = 0; k < 3000; ++k) {
+  for (long k = 0; k < 4000; ++k) {
     if (k % 10 == 0) send(seq++, k == 2000 ? HostCommand::park : HostCommand::none);
     core.tick(false, c);
     expect_inside_limits(p, c);
@@ -250,6 +252,7 @@ TEST(MotionCore, TheEnvelopeLimitsACommandBeyondItTowardNeutral) {
   HostSample h;
   h.mode = HostMode::dof;
   h.command = HostCommand::engage;
+  Vec6 last_beta = Vec6::Zero();
   for (long k = 0; k < 4000; ++k) {
     if (k % 10 == 0) {
       h.seq = seq++;
@@ -267,6 +270,11 @@ TEST(MotionCore, TheEnvelopeLimitsACommandBeyondItTowardNeutral) {
     EXPECT_LE(m.crank_angle.maxCoeff(), 1.0 - s.envelope.margin + 1e-9);
     EXPECT_LE(std::fmax(m.rod_angle_crank.maxCoeff(), m.rod_angle_platform.maxCoeff()),
               1.0 - s.envelope.margin + 1e-9);
+    // The command's crank steps from tick to tick (its real rate) stay within the rate limit.
+    if (k > 0)
+      EXPECT_LE((c.crank_angle - last_beta).cwiseAbs().maxCoeff() / core.dt(),
+                (1.0 - s.envelope.margin) * p.limits().crank_rate_max * (1 + 1e-9));
+    last_beta = c.crank_angle;
   }
   EXPECT_EQ(c.state, MotionState::engaged);
   EXPECT_TRUE(c.flags & command_flag::limited);
@@ -333,7 +341,8 @@ TEST(MotionCore, TheAdapterPathFollowsTheSimulatedDrive) {
     Configuration cfg;
     ASSERT_TRUE(inverse_kinematics(p, c.pose, cfg));
     for (int n = 0; n < kLegs; ++n)
-      ASSERT_NEAR(std::atan2(cfg.legs[n].sb, cfg.legs[n].cb), c.crank_angle_measured[n], 1e-9);
+      ASSERT_NEAR(std::atan2(cfg.legs[n].sb, cfg.legs[n].cb), c.crank_angle_measured[n],
+                  1e-8);  // FK to 1e-10 m
     last_cmd_beta = c.crank_angle;
   }
   EXPECT_EQ(c.state, MotionState::engaged);
@@ -380,7 +389,7 @@ TEST(MotionCore, AStreakOfDeadlineMissesParks) {
   MotionSettings s = fast_settings(HostFormat::fgnetfdm, HostMode::mda);
   MotionCore core(p, &pipe, nullptr, s, counters);
   CommandRecord c;
-  for (long k = 0; k < 2000; ++k) {
+  for (long k = 0; k < 3000; ++k) {
     if (k % 16 == 0) {
       const auto pkt = fg_packet(1.0, k);
       core.receive(pkt.data(), pkt.size());

@@ -31,8 +31,7 @@ TEST(SpscRing, KeepsOrderAcrossThreadsAndCountsWhatItDrops) {
     }
   });
   for (int i = 0; i < n; ++i)
-    while (!ring.push(i)) {
-    }
+    while (!ring.push(i)) {}
   consumer.join();
   for (int i = 0; i < n; ++i) ASSERT_EQ(got[i], i);
   SpscRing<int> small(4);

@@ -1,20 +1,27 @@
 // The envelope (docs/online.md, "The envelope"): every reference passes it before the command
-// goes out, whatever the host sent.
+// goes out, whatever the host sent. Two checks, in order:
 //
-// A reference (u_d, u_d_dot, u_d_ddot) is inside when inverse kinematics closes every leg and
-// each leg's margins (preset.hpp, leg_margins: crank angle from home to its stop, crank rate,
-// both rod-end angles, as fractions of the platform's Limits) are at most 1 - margin. Outside,
-// it is limited: the deviation from neutral and the rates are scaled by the largest factor
-// lambda in [0, 1] that brings it inside (bisection, `bisection_steps` halvings, so lambda is at
-// most 2^-steps below the boundary's), and the verdict names the limit and the leg that bound
-// it. With on_command = park the computer parks instead (an envelope fault).
+// 1. The pose. Inside when inverse kinematics closes every leg and each leg's position margins
+//    (preset.hpp, leg_margins: the crank angle's share of its travel from home to its stop, both
+//    rod-end angles, as fractions of the platform's Limits) are at most 1 - margin. Outside, the
+//    target is the pose's deviation from neutral scaled by the largest factor lambda in [0, 1]
+//    that brings it inside (bisection, `bisection_steps` halvings: lambda is at most 2^-steps
+//    below the boundary's).
+// 2. The crank rates. The reference's own (Eq. 20 on its u_dot) and the step from the last
+//    command, (beta(target) - beta_last) / dt, are at most (1 - margin) crank_rate_max. Otherwise
+//    the command moves from the last one toward the target by the largest share mu that keeps
+//    every crank's step within that rate (bisection again).
+// A reference that passes both goes out untouched. A limited one goes out with the rate of its
+// own step, (u - u_last) / dt, and no acceleration (a limited command is a safety action, not
+// a motion to feed forward), and the verdict names the limit and the leg that bound it. With
+// park_on_command the computer parks instead (an envelope fault).
 //
 // The torque limit is the plant's: the simulated mechanism's controller clips each torque at
 // torque_max (the tick is flagged "saturated"); a hardware adapter's drive enforces its own.
 //
 // The achieved state (simulated, or measured through the adapter and forward kinematics) is
-// checked against the limits themselves (margin 0, plus breach_tolerance): beyond is a breach,
-// a fault that parks the platform.
+// checked against the limits themselves (margin 0, plus breach_tolerance), crank rates and
+// torques included: beyond is a breach, a fault that parks the platform.
 #pragma once
 
 #include <cstdint>
@@ -55,9 +62,10 @@ struct EnvelopeVerdict {
 
 class Envelope {
  public:
-  Envelope(const Platform& platform, const EnvelopeSettings& settings);
-  // Limits `reference` in place (see above) and keeps its crank angles and rates for the
-  // command (crank_angle(), crank_rate()). No allocation.
+  // dt: the tick [s]; the last command starts at `start` (the park pose) at rest.
+  Envelope(const Platform& platform, const EnvelopeSettings& settings, double dt, const Vec6& start);
+  // Limits `reference` in place (see above), makes it the last command, and keeps its crank
+  // angles and rates for the command (crank_angle(), crank_rate()). No allocation.
   EnvelopeVerdict limit(Desired& reference);
   const Vec6& crank_angle() const { return beta_; }
   const Vec6& crank_rate() const { return beta_dot_; }
@@ -67,15 +75,20 @@ class Envelope {
   const Vec6& neutral() const { return neutral_; }
 
  private:
-  // Margins of (u, u_dot) without torque: false outside the workspace. Fills beta_, beta_dot_.
+  // The margins of (u, u_dot, tau): false outside the workspace; the largest, what and which leg.
   bool margins(const Vec6& u, const Vec6& u_dot, const Vec6& tau, double& worst, EnvelopeLimit& which,
-               int& leg, bool keep);
-  void crank_state(const Vec6& u, const Vec6& u_dot);  // beta_, beta_dot_ of a reachable pose
+               int& leg);
+  // The crank angles of a reachable pose and their rates for u_dot (Eq. 20).
+  void cranks(const Vec6& u, const Vec6& u_dot, Vec6& beta, Vec6& beta_dot);
+  // The largest |beta(u) - beta_| / dt over the cranks, as a share of crank_rate_max, and its leg.
+  double step_rate(const Vec6& u, int& leg);
 
   const Platform& platform_;
   EnvelopeSettings s_;
+  double dt_;
   Vec6 neutral_;
-  Vec6 beta_ = Vec6::Zero(), beta_dot_ = Vec6::Zero();
+  Vec6 beta_ = Vec6::Zero(), beta_dot_ = Vec6::Zero();  // the last command's
+  Vec6 last_u_ = Vec6::Zero();                          // the last command's pose
   Configuration config_;
 };
 

@@ -101,6 +101,7 @@ enum class EventKind : uint8_t {
   host_back = 5,
   realtime = 6,  // code: bit 0 SCHED_FIFO granted, bit 1 mlockall granted
   adapter = 7,   // the adapter's error
+  request = 8,   // an operator's request taken at this tick; code: HostCommand
 };
 struct EventRecord {
   uint32_t tick = 0;
