@@ -105,8 +105,7 @@ if(HEXAPILOT_PYTHON)
     cpp/bindings/bind_platform.cpp
     cpp/bindings/bind_loop.cpp
     cpp/bindings/bind_cueing.cpp
-    cpp/bindings/bind_adaptive.cpp
-    cpp/bindings/bind_online.cpp)
+    cpp/bindings/bind_adaptive.cpp)
   target_link_libraries(_core PRIVATE hexapilot_core)
   target_compile_definitions(_core PRIVATE HEXAPILOT_VERSION="${SKBUILD_PROJECT_VERSION}")
   install(TARGETS _core DESTINATION hexapilot)

@@ -93,5 +93,4 @@ PYBIND11_MODULE(_core, m) {
   init_adaptive(m);
   init_loop(m);
   init_cueing(m);
-  init_online(m);
 }

@@ -8,9 +8,6 @@
 #include "common.hpp"
 #include "hexapilot/lanes.hpp"
 #include "hexapilot/loop.hpp"
-#include "hexapilot/motion_core.hpp"
-#include "hexapilot/motion_pipeline.hpp"
-#include "hexapilot/recorder.hpp"
 #include "hexapilot/washout.hpp"
 
 namespace {
@@ -180,98 +177,6 @@ TEST(NoAllocation, AugmentedControllersAllocateOnlyBeforeTheSteps) {
       EXPECT_EQ(count(0.1, hold, true), count(1.0, hold, true)) << static_cast<int>(kind);
     }
   }
-}
-
-// The motion computer's tick, with the datagrams of each tick: a FlightGear host at 60 Hz with
-// garbage, NaN packets and a flood beside it, through the whole sequence (settled, engaging,
-// engaged, parking), on the real pipeline (washout, closed loop, head motion, perception) and on
-// the simulated drive (DOF, forward kinematics); and the recorder's rings.
-std::array<uint8_t, kFgNetFdmSize> fg_packet(long k) {
-  std::array<uint8_t, kFgNetFdmSize> pkt;
-  encode_fgnetfdm(0.02, 0.03, 0.1, 0.01, 0.0, 0.02, 2.0 * std::sin(0.01 * k), 0.5, -32.2, pkt);
-  return pkt;
-}
-
-long motion_ticks(MotionCore& core, long ticks, HostFormat format) {
-  CommandRecord c;
-  std::array<uint8_t, kHostPacketSize> hx;
-  HostSample h;
-  h.mode = HostMode::dof;
-  const uint8_t junk[50] = {1, 2, 3};
-  const long before = g_allocations;
-  for (long k = 0; k < ticks; ++k) {
-    if (k % 16 == 0) {
-      if (format == HostFormat::fgnetfdm) {
-        const auto pkt = fg_packet(k);
-        core.receive(pkt.data(), pkt.size());
-      } else {
-        h.seq = static_cast<uint32_t>(k);
-        h.command = k == 0                          ? HostCommand::engage
-                    : k / 16 == (ticks - 1500) / 16 ? HostCommand::park
-                                                    : HostCommand::none;
-        h.pose[0] = 0.01 * std::sin(0.003 * k);
-        encode_host_packet(h, hx);
-        core.receive(hx.data(), hx.size());
-      }
-      core.receive(junk, sizeof junk);
-    }
-    if (format == HostFormat::fgnetfdm && k == ticks - 1500) core.request(HostCommand::park);
-    core.tick(false, c);
-  }
-  return g_allocations - before;
-}
-
-MotionSettings quick(HostFormat f, HostMode m) {
-  MotionSettings s;
-  s.format = f;
-  s.mode = m;
-  s.sequencer.translation = {0.5, 2.0, 20.0};
-  s.sequencer.rotation = {1.0, 4.0, 40.0};
-  s.sequencer.fade_time = 0.05;
-  s.sequencer.engage_after = f == HostFormat::fgnetfdm ? 5 : 0;
-  return s;
-}
-
-TEST(NoAllocation, MotionComputerTicksOnThePipeline) {
-  const Platform p;
-  const Controller ctrl(p, Gains());
-  const ClassicalWashout washout(WashoutParams(), p.params().home_pose, p.params().gravity, 1e-3);
-  MotionPipeline pipe(p, ctrl, washout, 1e-3);
-  MotionCounters counters;
-  MotionCore core(p, &pipe, nullptr, quick(HostFormat::fgnetfdm, HostMode::mda), counters);
-  EXPECT_EQ(motion_ticks(core, 4000, HostFormat::fgnetfdm), 0);
-  EXPECT_EQ(core.state(), MotionState::settled);  // the whole sequence ran
-  EXPECT_GT(counters.accepted.load(), 100u);
-}
-
-TEST(NoAllocation, MotionComputerTicksOnTheSimulatedDrive) {
-  const Platform p;
-  SimulatedAdapterSettings ds;
-  ds.delay = 0.003;
-  ds.bandwidth = 20.0;
-  SimulatedAdapter drive(ds);
-  MotionCounters counters;
-  MotionCore core(p, nullptr, &drive, quick(HostFormat::hexapilot, HostMode::dof), counters);
-  EXPECT_EQ(motion_ticks(core, 4000, HostFormat::hexapilot), 0);
-  EXPECT_EQ(core.state(), MotionState::settled);
-}
-
-TEST(NoAllocation, RecorderRingsPushWithoutAllocating) {
-  MotionCounters counters;
-  SessionRecorder rec("", SessionInfo(), counters, 1 << 10, 1 << 8);
-  const long before = g_allocations;
-  CommandRecord c;
-  TickRecord t;
-  InputRecord r;
-  EventRecord e;
-  for (int i = 0; i < 5000; ++i) {  // beyond the rings' capacity: the drops are counted, not grown
-    rec.push_command(c);
-    rec.push_tick(t);
-    rec.push_input(r);
-    rec.push_event(e);
-  }
-  EXPECT_EQ(g_allocations - before, 0);
-  EXPECT_GT(rec.dropped_records(), 0u);
 }
 
 }  // namespace
