@@ -57,7 +57,7 @@ def _state_runs(session):
 
 def _profile_time(platform, settings):
     """The longest rest-to-rest profile between the park pose and neutral under the bounds."""
-    d = np.abs(np.asarray(platform.home_pose) - np.asarray(platform.park_pose))
+    d = np.abs(np.asarray(platform.home_pose) - np.asarray(platform.limits.park_pose))
     t = 0.0
     for i in range(6):
         v, a, j = settings["translation_bounds" if i < 3 else "rotation_bounds"]
