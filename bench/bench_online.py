@@ -107,7 +107,7 @@ def _ga_load(seconds: float):
 
 
 def soak(minutes: float, load: str | None) -> dict:
-    p = _core.Platform.default()
+    p = _core.Platform()
     motion = [fly("f16", m, rate=60.0) for m in ("turn", "doublet")]
     packets = []
     for mo in motion:
@@ -164,7 +164,7 @@ def _first_crossing(t, y, threshold, t0):
 
 def delay_through_udp(rate: float = 500.0, fraction: float = 0.1) -> dict:
     """The OMCT's step test of each direct channel, sent through UDP to the running computer."""
-    p = _core.Platform.default()
+    p = _core.Platform()
     g = p.gravity
     settings = {"translation_bounds": (0.5, 2.0, 20.0), "rotation_bounds": (1.0, 4.0, 40.0), "fade_time": 0.3}
     results = {}

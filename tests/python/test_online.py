@@ -73,7 +73,7 @@ def session_dir(tmp_path):
 
 
 def test_jsbsim_engages_flies_and_the_watchdog_parks(session_dir):
-    p = _core.Platform.default()
+    p = _core.Platform()
     mc = make_computer(p, "127.0.0.1:0", out=str(session_dir), realtime=False, **FAST)
     mc.start()
     try:
@@ -130,7 +130,7 @@ def _fg_stream(motion, rate=60.0):
 
 
 def test_hostile_traffic_is_counted_and_never_leaves_the_envelope(session_dir):
-    p = _core.Platform.default()
+    p = _core.Platform()
     motion = fly("f16", "doublet", duration=6.0, rate=60.0)
     good = _fg_stream(motion)
     rng = np.random.default_rng(7)
@@ -174,6 +174,7 @@ def test_hostile_traffic_is_counted_and_never_leaves_the_envelope(session_dir):
                             lag = f0 + (i + 1) / 20000.0 - time.monotonic()
                             if lag > 0:
                                 time.sleep(lag)
+                    t0 += time.monotonic() - f0  # the stream goes on at 60 Hz, no burst
                 delay = t0 + (k + 1) / 60.0 - time.monotonic()
                 if delay > 0:
                     time.sleep(delay)
@@ -195,7 +196,7 @@ def test_hostile_traffic_is_counted_and_never_leaves_the_envelope(session_dir):
 
 
 def test_a_hexapilot_host_engages_and_parks_by_command(session_dir):
-    p = _core.Platform.default()
+    p = _core.Platform()
     motion = fly("f16", "doublet", duration=2.5, rate=60.0)
     mc = make_computer(p, "127.0.0.1:0", format="hexapilot", out=str(session_dir), realtime=False, **FAST)
     mc.start()
@@ -207,7 +208,8 @@ def test_a_hexapilot_host_engages_and_parks_by_command(session_dir):
     finally:
         park_and_stop(mc)
     s = read_session(session_dir)
-    assert _state_runs(s) == ["settled", "engaging", "engaged", "parking", "settled"]
+    runs = _state_runs(s)
+    assert runs[runs[0] == "settled" :] == ["engaging", "engaged", "parking", "settled"]  # engage with packet 0
     # Parked by the host's command, before the watchdog could: no host_lost before parking.
     first_parking = int(np.flatnonzero(s.commands["state"] == 3)[0])
     lost = [e["tick"] for e in s.events if e["event"] == "host_lost"]
@@ -218,7 +220,7 @@ _KILLED_SERVER = """
 import sys, time
 from hexapilot import _core
 from hexapilot.online.computer import make_computer, run_session
-mc = make_computer(_core.Platform.default(), sys.argv[1], out=sys.argv[2], realtime=False)
+mc = make_computer(_core.Platform(), sys.argv[1], out=sys.argv[2], realtime=False)
 print("ready", mc.port, flush=True)
 run_session(mc, 60.0)
 """
@@ -247,6 +249,8 @@ def test_a_killed_server_reads_back_up_to_its_last_second(session_dir):
     finally:
         if proc.poll() is None:
             proc.kill()
+            proc.wait(timeout=10)
+        proc.stdout.close()
     s = read_session(session_dir)
     assert not s.complete
     n = len(s.commands)

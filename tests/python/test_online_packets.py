@@ -159,7 +159,7 @@ def test_command_decoders_agree_on_the_cores_bytes():
 def _replay_engaging():
     from hexapilot.online.computer import make_replay
 
-    p = _core.Platform.default()
+    p = _core.Platform()
     replay = make_replay(p, format="hexapilot")
     replay.receive(pk.encode_host_packet(0, 0.0, "mda", "engage", force=[0, 0, p.gravity]))
     return replay

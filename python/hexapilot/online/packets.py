@@ -207,7 +207,8 @@ def encode_fgnetfdm(**fields) -> bytes:
     values = []
     for name, fmt in _FG_FIELDS:
         count = int(fmt[:-1]) if len(fmt) > 1 else 1
-        v = fields.get(name, FGNETFDM_VERSION if name == "version" else 0)
+        default = FGNETFDM_VERSION if name == "version" else [0] * count if count > 1 else 0
+        v = fields.get(name, default)
         vs = list(np.atleast_1d(v)) if count > 1 else [v]
         if len(vs) != count:
             raise ValueError(f"FGNetFDM field {name} takes {count} values, got {len(vs)}")
