@@ -82,8 +82,8 @@ int main(int argc, char** argv) {
   s.motion.mode = HostMode::dof;
   s.motion.sequencer.engage_after = 0;  // the host sends engage
   s.motion.sequencer.fade_time = 0.3;
-  s.motion.sequencer.translation = {0.2, 1.0, 10.0};
-  s.motion.sequencer.rotation = {0.5, 2.0, 20.0};
+  s.motion.sequencer.translation = {0.5, 2.0, 20.0};  // a brisk rise: under a second
+  s.motion.sequencer.rotation = {1.0, 4.0, 40.0};
   s.listen = "127.0.0.1:0";
   s.out = out;
   s.duration = seconds + 1.0;
