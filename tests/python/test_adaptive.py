@@ -129,7 +129,7 @@ def test_lyapunov_function_does_not_grow(model):
     # V = s^T Mbar s / 2 + theta_tilde^T P^-1 theta_tilde / 2 (docs/adaptive.md), Mbar the
     # plant's, theta the plant's parameters: non-increasing up to the Mbar_dot term and the
     # sample-and-hold (a 5 % margin), and path 1 drives it down to the unexcited parameters' part.
-    from hexapilot.payload import payload_plant
+    from hexapilot.studies.payload import payload_plant
 
     c = hp.AdaptiveCTC(model, KV, KP)
     ad = c.adaptation

@@ -13,8 +13,8 @@ import hexapilot as hp
 from hexapilot import cueing as cu
 from hexapilot import scenario
 from hexapilot.cli import main
-from hexapilot.cueing import compare
-from hexapilot.tuning.cueing_command import verdict
+from hexapilot.studies import cue_all
+from hexapilot.studies.cueing_tune import verdict
 
 DT = 2e-3
 
@@ -31,7 +31,7 @@ def _surge(duration=1.5):
 
 @pytest.fixture(scope="module")
 def summary():
-    return compare.compare_all(
+    return cue_all.compare_all(
         {"surge": _surge()},
         ("prototype", "full_scale"),
         population=4,
@@ -70,33 +70,33 @@ def test_default_cost_is_cues_and_tuned_is_no_worse_or_says_no(summary):
 
 
 def test_render_and_csv_from_the_summary(summary):
-    text = compare.render_markdown(summary, "cost.png")
+    text = cue_all.render_markdown(summary, "cost.png")
     assert "| surge | prototype |" in text and "![default and tuned cost](cost.png)" in text
-    rows = compare.csv_rows(summary)
-    assert len(rows) == 4 and all(len(r) == len(compare.CSV_HEADER) for r in rows)
+    rows = cue_all.csv_rows(summary)
+    assert len(rows) == 4 and all(len(r) == len(cue_all.CSV_HEADER) for r in rows)
     assert json.loads(json.dumps(summary.as_dict()))["rows"][0]["platform"] == "prototype"
-    compare.plot_costs(summary).clf()
+    cue_all.plot_costs(summary).clf()
 
 
 def test_a_failing_case_shows_its_status():
     """A torque limit the platform sags under: every run fails, the table says so."""
-    sc = dataclasses.replace(scenario.load_scenario(compare.SETTINGS_SCENARIO), torque_limit=0.05)
-    s = compare.compare_all(
+    sc = dataclasses.replace(scenario.load_scenario(cue_all.SETTINGS_SCENARIO), torque_limit=0.05)
+    s = cue_all.compare_all(
         {"surge": _surge(1.0)}, ("prototype",), population=2, generations=0, dt=DT, scenario=sc
     )
     (r,) = s.rows
     assert r.default["status"] != "ok" and math.isinf(r.default["cost"])
     assert r.verdict == "no"
-    text = compare.render_markdown(s)
+    text = cue_all.render_markdown(s)
     assert f"| {r.default['status']} / {r.tuned['status']} |" in text
-    compare.plot_costs(s).clf()
+    cue_all.plot_costs(s).clf()
 
 
 def test_bad_arguments_are_named():
     with pytest.raises(ValueError, match="platform"):
-        compare.compare_all({"surge": _surge()}, ("moon",), population=2, generations=0)
+        cue_all.compare_all({"surge": _surge()}, ("moon",), population=2, generations=0)
     with pytest.raises(ValueError, match="population"):
-        compare.compare_all({"surge": _surge()}, population=1, generations=0)
+        cue_all.compare_all({"surge": _surge()}, population=1, generations=0)
 
 
 def test_the_command_writes_its_files(tmp_path, capsys):

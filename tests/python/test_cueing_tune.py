@@ -11,8 +11,8 @@ from hexapilot import cueing as cu
 from hexapilot import scenario, tuning
 from hexapilot.cli import main
 from hexapilot.scenario import ScenarioError
+from hexapilot.studies.cueing_tune import compare_cueing, render_cueing_report, verdict
 from hexapilot.tuning.cueing import CueingProblem, cueing_bounds
-from hexapilot.tuning.cueing_command import compare_cueing, render_cueing_report, verdict
 
 DT = 2e-3
 GENES = ["hp_frequency_x", "hp_break_x", "force_scale_x", "tilt_frequency", "rot_frequency_roll"]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 import hexapilot as hp
-from hexapilot import payload
+from hexapilot.studies import payload
 
 MASSES = np.array([1.5, 3.0, 4.5, 5.0, 8.0])
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from hexapilot.reproduce import report
+from hexapilot.studies.reproduce import report
 
 
 def _rec(late: float, status: str = "ok") -> dict:

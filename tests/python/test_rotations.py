@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import hexapilot as hp
-from hexapilot.animate import geometry
+from hexapilot.plots.animate import geometry
 from hexapilot.rotations import euler_from_matrix, matrix_from_euler, rx, ry, rz
 
 POSES = [

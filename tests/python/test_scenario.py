@@ -73,8 +73,8 @@ def test_path_centre_can_be_given():
 
 def test_tuning_problem_of_a_scenario_follows_the_path_centre(tmp_path):
     """The tuned problem simulates the same path as ``simulate`` does (same cost)."""
-    from hexapilot.runs import run_scenario
-    from hexapilot.tuning.command import make_problem
+    from hexapilot.studies.runs import run_scenario
+    from hexapilot.studies.tune import make_problem
 
     base = hp.Platform.default().home_pose
     home = [float(base[0]), float(base[1]), float(base[2]) - 0.02, 0.0, 0.0, 0.0]

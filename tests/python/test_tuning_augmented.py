@@ -16,8 +16,8 @@ from hexapilot.controllers import controller_from_genes
 from hexapilot.genes import AUGMENTED, default_bounds, gene_bounds, gene_names
 from hexapilot.paper import paper_genes
 from hexapilot.scenario import ScenarioError, scenario_from_dict
-from hexapilot.tuning.command import make_problem
-from hexapilot.tuning.problem import mass_variants
+from hexapilot.studies.tune import make_problem
+from hexapilot.tuning.controller import mass_variants
 
 
 def _single_cost(plant, model, controller, genes, t_span):
@@ -195,7 +195,7 @@ def test_adaptive_ctc_learns_a_five_kilogram_payload_on_path1():
     # Issue 11's measure through Python: Table III path-1 gains, 1.5 kg model, 5 kg plant:
     # late error (last quarter) below 1 mm and the mass estimate within 5 % at the end; CTC on
     # the same plant sags by more than 5 mm.
-    from hexapilot.payload import payload_plant
+    from hexapilot.studies.payload import payload_plant
 
     model = hp.Platform.default()
     plant = payload_plant(model, 5.0)

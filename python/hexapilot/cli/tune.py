@@ -5,16 +5,25 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from hexapilot import runs
-from hexapilot.cli.options import eprint, scenario_from_args, seed_everything, write_config
+from hexapilot.cli.options import (
+    add_scenario_options,
+    eprint,
+    floats,
+    pair,
+    scenario_from_args,
+    seed_everything,
+    write_config,
+)
+from hexapilot.genes import CONTROLLERS
 from hexapilot.io import CliError, RunFolder, make_meta, read_json, write_json
 from hexapilot.scenario import load_scenario
+from hexapilot.studies import runs
 from hexapilot.tuning.checkpoint import CheckpointError
 
 # --- tune --------------------------------------------------------------------------------------
 
 
-__all__ = ["cmd_tune"]
+__all__ = ["cmd_tune", "register"]
 
 _TUNE_SAVED = (
     "controller",
@@ -170,10 +179,10 @@ def tune_in_folder(
         Called once every check has passed, before the folder changes.
     """
     from hexapilot import tuning
-    from hexapilot.tuning import command
+    from hexapilot.studies import tune as tune_study
 
     try:
-        return command.run_tuning(
+        return tune_study.run_tuning(
             problem,
             sc,
             run.out,
@@ -207,7 +216,7 @@ def cmd_tune(args) -> int:
         The parsed options.
     """
     from hexapilot import tuning
-    from hexapilot.tuning import command
+    from hexapilot.studies import tune as tune_study
 
     sc, st, out, resume = _tune_setup(args)
     if sc.cueing is not None:  # a cueing scenario: the washout is tuned (docs/cueing.md)
@@ -215,13 +224,13 @@ def cmd_tune(args) -> int:
 
         return cmd_tune_cueing(args, sc, st, out, resume)
     kind = st["controller"]
-    problem = command.make_problem(sc, kind, threads=args.threads)
+    problem = tune_study.make_problem(sc, kind, threads=args.threads)
     params = {
         "scenario": sc.name,
         "scenario_source": sc.source,
         **st,
         "bounds": problem.bounds.to_dict(),
-        "pilot": tuning.problem.pilot_params(problem.pilot),
+        "pilot": tuning.controller.pilot_params(problem.pilot),
         "threads": args.threads,
         "dask_scheduler": args.dask_scheduler,
     }
@@ -255,7 +264,7 @@ def _finish_tuning(run, sc, result, problem, meta: dict, no_plots: bool):
     """best.json and logbook.csv stamped, the best gains run on the scenario, the figures,
     and the complete manifest. Returns best.json's content and the best gains' run."""
     from hexapilot import plots
-    from hexapilot.tuning.command import stamp_tuning_folder
+    from hexapilot.studies.tune import stamp_tuning_folder
 
     out, kind, st = run.out, result.controller, meta["parameters"]
     best, rows = stamp_tuning_folder(out, result, problem, meta)
@@ -295,3 +304,64 @@ def _print_tuning(result, best: dict, res, problem, out: Path) -> None:
         print("delay margin per axis with the pilot (s): " + ", ".join(f"{x:.4g}" for x in dm))
     print(runs.format_metrics(res, "the best gains on the scenario:"))
     print(f"wrote {out}/best.json")
+
+
+def register(sub) -> None:
+    """Add the `tune` subcommand to an argparse subparsers object.
+
+    Parameters
+    ----------
+    sub : argparse subparsers
+        The ``hexapilot`` parser's subcommands.
+    """
+    p = sub.add_parser(
+        "tune",
+        help="tune a controller's gains (GA of Table I or CMA-ES)",
+        description="Tune CTC or NCT gains on a scenario with the genetic "
+        "algorithm of Table I (or CMA-ES). Writes DIR/best.json, "
+        "logbook.csv, a checkpoint every generation, and figures. "
+        "Ctrl-C leaves the checkpoint; --resume DIR continues.",
+    )
+    add_scenario_options(p, default="path1")
+    p.add_argument("--controller", choices=CONTROLLERS, help="default: the scenario's")
+    p.add_argument("--seed", type=int, help="random seed (default: the scenario's, 1)")
+    p.add_argument("--out", metavar="DIR", help="the run folder (required unless --resume)")
+    p.add_argument("--overwrite", action="store_true", help="start afresh in an existing DIR")
+    p.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR")
+    p.add_argument("--optimizer", choices=("ga", "cmaes"), help="default: ga (Table I)")
+    p.add_argument("--population", type=int, metavar="N", help="default: 100 (Table I)")
+    p.add_argument("--generations", type=int, metavar="N", help="default: 100 (Table I)")
+    p.add_argument(
+        "--threads", type=int, metavar="N", help="evaluation threads (default: all cores)"
+    )
+    p.add_argument(
+        "--dask-scheduler",
+        metavar="ADDR",
+        help="evaluate on a Dask distributed cluster (e.g. tcp://host:8786)",
+    )
+    p.add_argument(
+        "--cost",
+        choices=("paper", "composite"),
+        help="paper: Eq. 39 (default); composite: adds position error and effort",
+    )
+    p.add_argument(
+        "--robust-masses",
+        type=floats,
+        metavar="KG,KG,...",
+        help="robust tuning: cost over plants with these platform masses",
+    )
+    p.add_argument(
+        "--robust-aggregate",
+        choices=("worst", "mean"),
+        help="how robust tuning combines the plants' costs (default worst)",
+    )
+    p.add_argument(
+        "--pilot-aware",
+        action="store_true",
+        help="evaluate with the pilot in the loop and search low gains",
+    )
+    p.add_argument("--kv-bounds", type=pair, metavar="LO,HI", help="bounds of every k_v")
+    p.add_argument("--kp-bounds", type=pair, metavar="LO,HI", help="bounds of every k_p")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.set_defaults(func=cmd_tune)

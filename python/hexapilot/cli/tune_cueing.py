@@ -38,7 +38,8 @@ def cmd_tune_cueing(args, sc, st: dict, out: Path, resume: bool) -> int:
         Continue the run checkpointed in ``out``.
     """
     from hexapilot import plots
-    from hexapilot.tuning import command, cueing_command
+    from hexapilot.studies import cueing_tune
+    from hexapilot.studies import tune as tune_study
 
     cfg = sc.cueing
     unused = ("robust_masses", "robust_aggregate", "pilot_aware", "kv_bounds", "kp_bounds")
@@ -46,13 +47,13 @@ def cmd_tune_cueing(args, sc, st: dict, out: Path, resume: bool) -> int:
     st.update(controller="cueing", cost="cueing")
     names = list(cfg.manoeuvres) + list(cfg.holdout)
     with tempfile.TemporaryDirectory() as tmp:
-        cache = out / cueing_command.MOTIONS_FOLDER if resume else Path(tmp)
+        cache = out / cueing_tune.MOTIONS_FOLDER if resume else Path(tmp)
         try:
-            motions = cueing_command.record_manoeuvres(names, cache, cfg.duration)
+            motions = cueing_tune.record_manoeuvres(names, cache, cfg.duration)
         except (OSError, ValueError) as exc:
             raise CliError(f"recording the manoeuvres: {exc}") from None
-        tuned_on = [cueing_command.display_name(n) for n in cfg.manoeuvres]
-        problem = cueing_command.make_cueing_problem(
+        tuned_on = [cueing_tune.display_name(n) for n in cfg.manoeuvres]
+        problem = cueing_tune.make_cueing_problem(
             sc, {n: motions[n] for n in tuned_on}, threads=args.threads
         )
         params = {
@@ -73,7 +74,7 @@ def cmd_tune_cueing(args, sc, st: dict, out: Path, resume: bool) -> int:
                 run.start(how)
                 if not resume:
                     write_config(run.path("config.toml"), meta, sc)
-                    shutil.copytree(cache, run.path(cueing_command.MOTIONS_FOLDER))
+                    shutil.copytree(cache, run.path(cueing_tune.MOTIONS_FOLDER))
                 write_json(run.path("tune.json"), {"settings": st}, meta)
 
             seed_everything(st["seed"])
@@ -85,12 +86,12 @@ def cmd_tune_cueing(args, sc, st: dict, out: Path, resume: bool) -> int:
             result = tune_in_folder(problem, sc, st, args, run, out, resume, how, on_start)
             if result is None:
                 return 130
-            _, rows = command.stamp_tuning_folder(run.out, result, problem, meta)
-            summary = cueing_command.compare_cueing(problem, result.best_genes, motions)
+            _, rows = tune_study.stamp_tuning_folder(run.out, result, problem, meta)
+            summary = cueing_tune.compare_cueing(problem, result.best_genes, motions)
             write_json(run.out / "cueing_report.json", summary, meta)
             write_markdown(
                 run.out / "REPORT.md",
-                cueing_command.render_cueing_report(summary, f"Cueing tuned: {sc.name}"),
+                cueing_tune.render_cueing_report(summary, f"Cueing tuned: {sc.name}"),
                 meta,
             )
             if not args.no_plots and rows:

@@ -20,7 +20,7 @@ Typical use::
 """
 
 from hexapilot.scenario.files import builtin_scenarios, load_scenario
-from hexapilot.scenario.model import Scenario
+from hexapilot.scenario.model import Scenario, scenario_from_dict
 from hexapilot.scenario.schema import (
     AXIS_NAMES_DEG,
     BUILTIN_TRAJECTORIES,
@@ -33,7 +33,6 @@ from hexapilot.scenario.schema import (
     parse_genes,
     read_trajectory_csv,
 )
-from hexapilot.scenario.tables import scenario_from_dict
 
 __all__ = [
     "AXIS_NAMES_DEG",

@@ -7,9 +7,8 @@ from pathlib import Path
 
 import tomllib
 
-from hexapilot.scenario.model import Scenario
+from hexapilot.scenario.model import Scenario, scenario_from_dict
 from hexapilot.scenario.schema import ScenarioError
-from hexapilot.scenario.tables import scenario_from_dict
 
 
 def builtin_scenarios() -> list[str]:

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from hexapilot.scenario.read import _make_platform, scenario_fields
 from hexapilot.scenario.schema import (
     CueingConfig,
     PilotConfig,
@@ -211,7 +212,7 @@ class Scenario:
         """The normalised scenario (every field, file units), ready for tomli_w.
 
         ``tuning.cost`` only when the scenario names it: its default follows
-        ``tuning.robust_masses`` (:func:`hexapilot.tuning.problem.default_cost`)."""
+        ``tuning.robust_masses`` (:func:`hexapilot.tuning.controller.default_cost`)."""
         return copy.deepcopy(self.raw)
 
     def to_toml(self) -> str:
@@ -229,9 +230,27 @@ class Scenario:
             Nested like the file, in file units.
         """
         d = _deep_merge(self.to_dict(), overrides)
-        from hexapilot.scenario.tables import scenario_from_dict
-
         return scenario_from_dict(d, source=self.source, base_dir=_base_dir(self.source))
+
+
+def scenario_from_dict(d: dict, source: str = "<dict>", base_dir: Path | None = None) -> Scenario:
+    """Validate a scenario dictionary (file units) and build a :class:`Scenario`.
+
+    Parameters
+    ----------
+    d : dict
+        The scenario as read from TOML (degrees where the key says so).
+    source : str
+        The file or name it came from (in error messages).
+    base_dir : Path, optional
+        Folder that a relative ``trajectory_file`` is relative to (default: the current one).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the offending field (:func:`~hexapilot.scenario.read.scenario_fields`).
+    """
+    return Scenario(**scenario_fields(d, source, base_dir))
 
 
 def _base_dir(source: str) -> Path:
@@ -247,22 +266,3 @@ def _deep_merge(a: dict, b: dict) -> dict:
         else:
             out[k] = v
     return out
-
-
-def _make_platform(overrides: dict, table: str, source: str):
-    """Platform.default() with a [plant] or [model] table overlaid (file units: degrees)."""
-    from hexapilot.params_io import platform_from_dict
-
-    values = {}
-    for key, value in overrides.items():
-        if key == "crank_axis_angles_deg":
-            values["crank_axis_angles"] = np.radians(np.asarray(value, float))
-        else:
-            values[key] = np.asarray(value, float) if isinstance(value, list) else value
-    try:
-        return platform_from_dict(values)
-    except (ValueError, TypeError) as exc:
-        name = getattr(exc, "parameter", None)
-        if name == "crank_axis_angles" and "crank_axis_angles_deg" in overrides:
-            name = "crank_axis_angles_deg"
-        raise ScenarioError(f"{table}.{name}" if name else table, str(exc), source) from None

@@ -178,7 +178,7 @@ class TuningConfig(GASettings):
         The seed of the run.
     cost : {"paper", "composite"}
         The cost; when the file does not name one, "paper" (Eq. 39) for one plant and
-        "composite" for robust tuning (:func:`hexapilot.tuning.problem.default_cost`).
+        "composite" for robust tuning (:func:`hexapilot.tuning.controller.default_cost`).
     robust_masses : list of float
         Platform masses [kg] of robust tuning (empty: one plant).
     robust_aggregate : {"worst", "mean"}

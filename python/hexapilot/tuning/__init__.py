@@ -5,7 +5,7 @@ real-coded genetic algorithm whose fitness is the acceleration-error cost of Eq.
 package implements that GA with DEAP, as docs/mechanism.md reads Table I, and adds what a user
 needs around it. One module per part:
 
-- :mod:`~hexapilot.tuning.problem`: the problem to tune (:class:`TuningProblem`), evaluated for
+- :mod:`~hexapilot.tuning.controller`: the problem to tune (:class:`TuningProblem`), evaluated for
   a whole population in one call of the C++ batch on all cores; the composite cost; robust
   plants (:func:`mass_variants`);
 - :mod:`~hexapilot.tuning.distributed`: the same on a Dask cluster (:class:`DaskEvaluator`);
@@ -18,9 +18,9 @@ needs around it. One module per part:
 - :mod:`~hexapilot.tuning.results`: :class:`TuningResult`, and the optimiser comparison
   (:func:`comparison_table`);
 - :mod:`~hexapilot.tuning.landscape`: a 2-D slice of the cost (:func:`cost_landscape`);
-- :mod:`~hexapilot.tuning.command`: a scenario's tuning, as the CLI runs it;
+- :mod:`~hexapilot.studies.tune`: a scenario's tuning, as the CLI runs it;
 - :mod:`~hexapilot.tuning.cueing`: tuning the motion cueing's washout (:class:`CueingProblem`),
-  and :mod:`~hexapilot.tuning.cueing_command`, a cueing scenario's tuning and report.
+  and :mod:`~hexapilot.studies.cueing_tune`, a cueing scenario's tuning and report.
 
 Gene names, bounds and intervals are in :mod:`hexapilot.genes`; the delay margins of tuned
 gains in :mod:`hexapilot.analysis`.
@@ -38,6 +38,14 @@ from hexapilot.genes import (
 )
 from hexapilot.tuning.checkpoint import CHECKPOINT_NAME, CheckpointError, load_checkpoint
 from hexapilot.tuning.cmaes import tune_cmaes
+from hexapilot.tuning.controller import (
+    DEFAULT_EFFORT_WEIGHT,
+    DEFAULT_POSITION_WEIGHT,
+    PILOT_ERROR_BOUND,
+    TuningProblem,
+    composite_cost,
+    mass_variants,
+)
 from hexapilot.tuning.cueing import CUEING_BOUNDS, CueingBounds, CueingProblem, cueing_bounds
 from hexapilot.tuning.distributed import DaskEvaluator
 from hexapilot.tuning.driver import Individual
@@ -51,14 +59,6 @@ from hexapilot.tuning.ga import (
     vary,
 )
 from hexapilot.tuning.landscape import CostLandscape, cost_landscape
-from hexapilot.tuning.problem import (
-    DEFAULT_EFFORT_WEIGHT,
-    DEFAULT_POSITION_WEIGHT,
-    PILOT_ERROR_BOUND,
-    TuningProblem,
-    composite_cost,
-    mass_variants,
-)
 from hexapilot.tuning.results import (
     LOGBOOK_HEADER,
     TuningInterrupted,

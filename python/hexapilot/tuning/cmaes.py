@@ -13,8 +13,8 @@ from deap import tools
 
 from hexapilot.genes import STABILITY_INTERVALS, GeneBounds, gene_kind
 from hexapilot.io import jsonable
+from hexapilot.tuning.controller import TuningProblem
 from hexapilot.tuning.driver import Individual, Session, evaluate_invalid, statistics
-from hexapilot.tuning.problem import TuningProblem
 from hexapilot.tuning.results import TuningResult, new_logbook
 
 __all__ = ["tune_cmaes"]

@@ -52,7 +52,7 @@ from hexapilot.genes import (
 )
 from hexapilot.params_io import platform_from_dict, platform_to_dict
 from hexapilot.simulation import simulate
-from hexapilot.tuning.problem import AGGREGATES
+from hexapilot.tuning.controller import AGGREGATES
 
 __all__ = [
     "CUEING_BOUNDS",

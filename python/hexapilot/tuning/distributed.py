@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from hexapilot.tuning.problem import TuningProblem
+from hexapilot.tuning.controller import TuningProblem
 
 __all__ = ["CONNECT_TIMEOUT", "DaskEvaluator"]
 

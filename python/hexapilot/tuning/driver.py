@@ -18,9 +18,9 @@ import hexapilot as hp
 from hexapilot.analysis import delay_margin, linearized_gains
 from hexapilot.genes import GeneBounds, check_controller, gene_bounds
 from hexapilot.io import jsonable
+from hexapilot.tuning.controller import TuningProblem, pilot_params
 from hexapilot.tuning.cueing import CueingProblem
 from hexapilot.tuning.distributed import DaskEvaluator
-from hexapilot.tuning.problem import TuningProblem, pilot_params
 from hexapilot.tuning.results import TuningResult
 
 __all__ = ["FitnessMin", "Individual", "Session", "evaluate_invalid", "statistics"]

@@ -37,8 +37,8 @@ from hexapilot.tuning.checkpoint import (
     save_checkpoint,
     validate_checkpoint,
 )
+from hexapilot.tuning.controller import TuningProblem
 from hexapilot.tuning.driver import Individual, Session, evaluate_invalid, statistics
-from hexapilot.tuning.problem import TuningProblem
 from hexapilot.tuning.results import (
     TuningInterrupted,
     TuningResult,

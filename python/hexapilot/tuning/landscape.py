@@ -8,7 +8,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from hexapilot.genes import GeneBounds, gene_bounds
-from hexapilot.tuning.problem import TuningProblem
+from hexapilot.tuning.controller import TuningProblem
 
 __all__ = ["CostLandscape", "cost_landscape"]
 

@@ -4,15 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from hexapilot import animate, plots
-from hexapilot import runs as _sim
+from hexapilot import plots
 from hexapilot.genes import gene_names
 from hexapilot.io import write_csv, write_json, write_markdown, write_npz
 from hexapilot.paper import PATHS, paper_genes
-from hexapilot.payload import payload_figures, payload_table
-from hexapilot.reproduce.compute import CONTROLLERS, FIG10_MASSES, Computation, axis_gains
-from hexapilot.reproduce.report import CONTROLLER_LABEL, table_markdown
-from hexapilot.runs import paper_table
+from hexapilot.plots import animate
+from hexapilot.studies import runs as _sim
+from hexapilot.studies.payload import payload_figures, payload_table
+from hexapilot.studies.reproduce.compute import CONTROLLERS, FIG10_MASSES, Computation, axis_gains
+from hexapilot.studies.reproduce.report import CONTROLLER_LABEL, table_markdown
+from hexapilot.studies.runs import paper_table
 
 __all__ = ["write_files"]
 
@@ -29,7 +30,7 @@ def write_files(run, meta: dict, comp: Computation, summary: dict) -> None:
     comp : Computation
         What was computed.
     summary : dict
-        Its numbers (:func:`~hexapilot.reproduce.compute.summarize`).
+        Its numbers (:func:`~hexapilot.studies.reproduce.compute.summarize`).
     """
     _write_data(run, meta, comp, summary)
     _write_figures(run, meta, comp)

@@ -37,7 +37,7 @@ OMCT_HEADER = [
 ]
 
 
-def register_omct(sub) -> None:
+def register(sub) -> None:
     """Add the `omct` subcommand to an argparse subparsers object.
 
     Parameters
@@ -45,7 +45,7 @@ def register_omct(sub) -> None:
     sub : argparse subparsers
         The ``hexapilot`` parser's subcommands.
     """
-    from hexapilot.cueing.commands import _set_option
+    from hexapilot.cli.cue import _set_option
 
     p = sub.add_parser(
         "omct",
@@ -264,9 +264,9 @@ def cmd_omct(args) -> int:
     Parameters
     ----------
     args : argparse.Namespace
-        The parsed options (see :func:`register_omct`).
+        The parsed options (see :func:`register`).
     """
-    from hexapilot.cueing.commands import platform_name, washout_from_settings
+    from hexapilot.cli.cue import platform_name, washout_from_settings
 
     platform = platform_from_arg(args.platform)
     washout = washout_from_settings(args.set, default_washout(platform))
@@ -311,7 +311,7 @@ def cmd_omct(args) -> int:
         figures = []
         if not args.no_plots:
             from hexapilot import plots as base_plots
-            from hexapilot.cueing import plots
+            from hexapilot.plots import cueing as plots
 
             figures.append(
                 base_plots.save_figure(plots.plot_omct(r, label), run.path("omct.png"), meta)

@@ -7,9 +7,9 @@ import math
 
 from hexapilot.io import jsonable
 from hexapilot.paper import PATHS, ROBUST_MASSES
-from hexapilot.payload import CRITERION, LABELS
-from hexapilot.reproduce.settings import Settings
-from hexapilot.runs import paper_table
+from hexapilot.studies.payload import CRITERION, LABELS
+from hexapilot.studies.reproduce.settings import Settings
+from hexapilot.studies.runs import paper_table
 from hexapilot.tuning import format_comparison
 
 __all__ = [
@@ -27,7 +27,7 @@ CONTROLLER_LABEL = {"ctc": "CTC", "nct": "NCT"}
 
 TRACKS = CRITERION
 """[m] "Tracks": the run ends ok and its largest position error after the first period is
-below this (1 cm, :data:`hexapilot.payload.CRITERION`; path 1's amplitude is 0.1 m)."""
+below this (1 cm, :data:`hexapilot.studies.payload.CRITERION`; path 1's amplitude is 0.1 m)."""
 
 ORDER_FACTOR = 3.0
 """A measured error is of "the same order" as the paper's within this factor either way."""
@@ -98,7 +98,7 @@ def headline(s: dict) -> str:
     Parameters
     ----------
     s : dict
-        From :func:`hexapilot.reproduce.compute.summarize`.
+        From :func:`hexapilot.studies.reproduce.compute.summarize`.
     """
     r = s["runs"]
     lines = ["headline (max |e| over the run; position m, rotation deg):"]
@@ -581,7 +581,7 @@ def report_markdown(s: dict, st: Settings, meta: dict) -> str:
     Parameters
     ----------
     s : dict
-        From :func:`hexapilot.reproduce.compute.summarize`.
+        From :func:`hexapilot.studies.reproduce.compute.summarize`.
     st : Settings
         The settings.
     meta : dict

@@ -1,9 +1,9 @@
 """``hexapilot reproduce``: the paper's Section 5 end to end, and REPORT.md.
 
-Compute first, render second (one module each): :mod:`~hexapilot.reproduce.compute` runs
+Compute first, render second (one module each): :mod:`~hexapilot.studies.reproduce.compute` runs
 and measures everything and reduces it to a summary of numbers;
-:mod:`~hexapilot.reproduce.render` writes the files and figures and
-:mod:`~hexapilot.reproduce.report` the prose (REPORT.md), both from the computation and its
+:mod:`~hexapilot.studies.reproduce.render` writes the files and figures and
+:mod:`~hexapilot.studies.reproduce.report` the prose (REPORT.md), both from the computation and its
 summary. The steps:
 
 1. Tune CTC and NCT on paths 1-3 with the GA of Table I (tuning.tune; ``--quick``:
@@ -30,10 +30,10 @@ import numpy as np
 
 from hexapilot.io import RunFolder, make_meta, write_json, write_markdown
 from hexapilot.paper import TABLE_I
-from hexapilot.reproduce.compute import compute, summarize
-from hexapilot.reproduce.render import write_files
-from hexapilot.reproduce.report import headline, report_markdown
-from hexapilot.reproduce.settings import Log, Settings, settings_from_args
+from hexapilot.studies.reproduce.compute import compute, summarize
+from hexapilot.studies.reproduce.render import write_files
+from hexapilot.studies.reproduce.report import headline, report_markdown
+from hexapilot.studies.reproduce.settings import Log, Settings, settings_from_args
 
 __all__ = ["Settings", "run", "settings_from_args"]
 

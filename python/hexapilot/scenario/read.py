@@ -1,4 +1,5 @@
-"""One validator per table of a scenario file, and :func:`scenario_from_dict` that runs them."""
+"""One validator per table of a scenario file, and :func:`scenario_fields` that runs them: a scenario
+dictionary (file units) to the fields of a :class:`~hexapilot.scenario.model.Scenario`."""
 
 from __future__ import annotations
 
@@ -17,7 +18,6 @@ from hexapilot.genes import (
     admissible,
     interval_text,
 )
-from hexapilot.scenario.model import Scenario, _make_platform
 from hexapilot.scenario.schema import (
     _CONTROLLER,
     _CUEING,
@@ -34,17 +34,21 @@ from hexapilot.scenario.schema import (
     OPTIMIZERS,
     CueingConfig,
     PilotConfig,
+    ScenarioError,
     TuningConfig,
     _Checker,
     _multiple_of,
     parse_genes,
     read_trajectory_csv,
 )
-from hexapilot.tuning.problem import AGGREGATES, COSTS, default_cost
+from hexapilot.tuning.controller import AGGREGATES, COSTS, default_cost
 
 
-def scenario_from_dict(d: dict, source: str = "<dict>", base_dir: Path | None = None) -> Scenario:
-    """Validate a scenario dictionary (file units) and build a :class:`Scenario`.
+def scenario_fields(
+    d: dict, source: str = "<dict>", base_dir: Path | None = None
+) -> dict[str, Any]:
+    """Validate a scenario dictionary (file units): the fields of its
+    :class:`~hexapilot.scenario.model.Scenario`.
 
     Parameters
     ----------
@@ -100,7 +104,7 @@ def scenario_from_dict(d: dict, source: str = "<dict>", base_dir: Path | None = 
                 "pilot.delay",
                 f"the delay {pilot.delay:g} s is not shorter than t_span = {t_span:g} s",
             )
-    return Scenario(
+    return dict(
         name=name,
         description=description,
         **motion,
@@ -480,3 +484,22 @@ def _as_list(c: _Checker, field: str, v) -> list:
     if not isinstance(v, list):
         c.fail(field, f"must be a list of numbers, got {type(v).__name__} {v!r}")
     return v
+
+
+def _make_platform(overrides: dict, table: str, source: str):
+    """Platform.default() with a [plant] or [model] table overlaid (file units: degrees)."""
+    from hexapilot.params_io import platform_from_dict
+
+    values = {}
+    for key, value in overrides.items():
+        if key == "crank_axis_angles_deg":
+            values["crank_axis_angles"] = np.radians(np.asarray(value, float))
+        else:
+            values[key] = np.asarray(value, float) if isinstance(value, list) else value
+    try:
+        return platform_from_dict(values)
+    except (ValueError, TypeError) as exc:
+        name = getattr(exc, "parameter", None)
+        if name == "crank_axis_angles" and "crank_axis_angles_deg" in overrides:
+            name = "crank_axis_angles_deg"
+        raise ScenarioError(f"{table}.{name}" if name else table, str(exc), source) from None

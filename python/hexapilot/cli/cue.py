@@ -1,5 +1,4 @@
-"""The command-line commands `hexapilot fly`, `hexapilot cue`, `hexapilot cue-all` and
-`hexapilot omct` (registered by hexapilot.cli).
+"""The commands `hexapilot fly` and `hexapilot cue` (registered by hexapilot.cli).
 
 Compute first, render second: ``cmd_cue`` runs :func:`~hexapilot.cueing.cue`, then writes the
 run folder (REPORT.md, metrics.json, series.npz, motion.csv, figures, an animation).
@@ -7,7 +6,6 @@ run folder (REPORT.md, metrics.json, series.npz, motion.csv, figures, an animati
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
@@ -24,7 +22,7 @@ from hexapilot.cueing.perception import CHANNELS
 
 
 def register(sub) -> None:
-    """Add the `fly`, `cue`, `cue-all` and `omct` subcommands to an argparse subparsers object.
+    """Add the `fly` and `cue` subcommands to an argparse subparsers object.
 
     Parameters
     ----------
@@ -67,138 +65,6 @@ def register(sub) -> None:
         help="replace DIR if it exists (only once the new run is complete)",
     )
     p.set_defaults(func=cmd_cue)
-
-    from hexapilot.cueing.omct_command import register_omct
-
-    register_omct(sub)
-    _register_cue_all(sub)
-
-
-def _register_cue_all(sub) -> None:
-    from hexapilot._core import Platform
-    from hexapilot.cueing.compare import QUICK, SETTINGS_SCENARIO
-
-    p = sub.add_parser(
-        "cue-all",
-        help="default against tuned cueing, every shipped manoeuvre, every platform preset",
-        description="Fly every shipped manoeuvre once, then per manoeuvre and platform run the "
-        "preset's default washout and one tuned by the GA on that manoeuvre; write REPORT.md, "
-        "cue_all.csv, cue_all.json and cost.png (docs/cueing.md).",
-    )
-    p.add_argument("--out", required=True, metavar="DIR", help="the run folder to write")
-    p.add_argument(
-        "--quick",
-        action="store_true",
-        help=f"about half a minute: dt {QUICK['dt']:g} s, population {QUICK['population']}, "
-        f"{QUICK['generations']} generations (default: {SETTINGS_SCENARIO}'s settings)",
-    )
-    p.add_argument(
-        "--seed", type=int, metavar="N", help=f"GA seed (default: {SETTINGS_SCENARIO}'s, 1)"
-    )
-    p.add_argument(
-        "--platform",
-        nargs="+",
-        choices=list(Platform.preset_names),
-        metavar="NAME",
-        help=f"platform presets ({', '.join(Platform.preset_names)}; default all)",
-    )
-    p.add_argument("--threads", type=int, metavar="N", help="evaluation threads")
-    p.add_argument("--no-progress", action="store_true", help="no progress bars")
-    p.add_argument("--no-plots", action="store_true", help="skip the figure")
-    p.add_argument("--overwrite", action="store_true", help="replace DIR if it exists")
-    # Hidden options for tests and experiments.
-    p.add_argument("--manoeuvres", nargs="+", help=argparse.SUPPRESS)
-    p.add_argument("--duration", type=float, help=argparse.SUPPRESS)
-    p.add_argument("--population", type=int, help=argparse.SUPPRESS)
-    p.add_argument("--generations", type=int, help=argparse.SUPPRESS)
-    p.set_defaults(func=cmd_cue_all)
-
-
-def cmd_cue_all(args) -> int:
-    """`hexapilot cue-all`: default against tuned cueing per manoeuvre and platform.
-
-    Returns the exit code: 0 (a case whose run failed is reported in the table, not an error).
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        The parsed options (see :func:`register`).
-    """
-    import tempfile
-
-    from hexapilot import plots as base_plots
-    from hexapilot._core import Platform
-    from hexapilot.cueing import compare
-    from hexapilot.cueing.compare import SETTINGS_SCENARIO
-    from hexapilot.scenario import load_scenario
-
-    quick = compare.QUICK if args.quick else {}
-    seed = args.seed if args.seed is not None else load_scenario(SETTINGS_SCENARIO).tuning.seed
-    settings = {
-        "population": args.population if args.population is not None else quick.get("population"),
-        "generations": args.generations
-        if args.generations is not None
-        else quick.get("generations"),
-        "seed": seed,
-        "dt": quick.get("dt"),
-    }
-    for option, value, least in (
-        ("--population", settings["population"], 2),
-        ("--generations", settings["generations"], 0),
-        ("--threads", args.threads, 1),
-    ):
-        if value is not None and value < least:
-            raise ValueError(f"{option}: must be >= {least}, got {value}")
-    duration = args.duration if args.duration is not None else quick.get("duration")
-    if duration is not None and not (np.isfinite(duration) and duration > 0):
-        raise ValueError(f"--duration: must be > 0 s, got {duration}")
-    platforms = list(dict.fromkeys(args.platform or Platform.preset_names))
-    names = args.manoeuvres or compare.shipped_manoeuvres()
-    for n in names:
-        a, _, m = n.partition("/")
-        if a not in AIRCRAFT or m not in MANOEUVRES:
-            raise ValueError(
-                f"--manoeuvres: {n!r} is not aircraft/manoeuvre of {sorted(AIRCRAFT)} x "
-                f"{list(MANOEUVRES)}"
-            )
-    params = {
-        "quick": args.quick,
-        "platforms": platforms,
-        "manoeuvres": names,
-        "duration": duration,
-        **settings,
-    }
-    meta = hio.make_meta("cue-all", seed, params)
-    with hio.RunFolder(args.out, meta, overwrite=args.overwrite) as run:
-        with tempfile.TemporaryDirectory() as tmp:
-            motions = compare.record_all(Path(tmp), names, duration)
-            summary = compare.compare_all(
-                motions,
-                platforms,
-                threads=args.threads,
-                progress=not args.no_progress,
-                **settings,
-            )
-            from hexapilot.tuning.cueing_command import MOTIONS_FOLDER
-
-            for f in Path(tmp).iterdir():
-                run.path(MOTIONS_FOLDER, f.name).write_bytes(f.read_bytes())
-        hio.write_json(run.path("cue_all.json"), summary.as_dict(), meta)
-        hio.write_csv(run.path("cue_all.csv"), compare.CSV_HEADER, compare.csv_rows(summary), meta)
-        figure = None
-        if not args.no_plots:
-            base_plots.save_figure(compare.plot_costs(summary), run.path("cost.png"), meta)
-            figure = "cost.png"
-        hio.write_markdown(run.path("REPORT.md"), compare.render_markdown(summary, figure), meta)
-        out = run.out
-    for r in summary.rows:
-        print(
-            f"{r.manoeuvre:<14} {r.platform:<10} default {r.default['cost']:.4g} "
-            f"({r.default['status']})  tuned {r.tuned['cost']:.4g} ({r.tuned['status']})  "
-            f"better {r.verdict}"
-        )
-    print(f"wrote {out}/REPORT.md")
-    return 0
 
 
 def _set_option(p) -> None:
@@ -450,7 +316,7 @@ def cmd_cue(args) -> int:
 
 def _figures(r, washout, platform, run, meta, animation: bool):
     from hexapilot import plots as base_plots
-    from hexapilot.cueing import plots
+    from hexapilot.plots import cueing as plots
 
     home = np.asarray(platform.home_pose)
     made = [
@@ -465,7 +331,7 @@ def _figures(r, washout, platform, run, meta, animation: bool):
         base_plots.save_figure(plots.plot_workspace(r, home), run.path("workspace.png"), meta),
     ]
     if animation:
-        from hexapilot import animate
+        from hexapilot.plots import animate
 
         files = animate.write_animation(
             platform,

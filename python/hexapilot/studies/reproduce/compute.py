@@ -17,15 +17,15 @@ from typing import Any
 import numpy as np
 
 import hexapilot as hp
-from hexapilot import payload as _payload
-from hexapilot import runs as _sim
 from hexapilot.analysis import linearized_gains
 from hexapilot.genes import gene_names
 from hexapilot.io import jsonable, read_json, version, write_json
 from hexapilot.paper import PATHS, ROBUST_MASSES, paper_genes
-from hexapilot.reproduce.settings import Settings
 from hexapilot.scenario import load_scenario
-from hexapilot.tuning import command as _tuning
+from hexapilot.studies import payload as _payload
+from hexapilot.studies import runs as _sim
+from hexapilot.studies import tune as _tuning
+from hexapilot.studies.reproduce.settings import Settings
 from hexapilot.tuning import comparison_table, cost_landscape
 from hexapilot.tuning.results import read_logbook
 
@@ -262,7 +262,7 @@ class Computation:
         The Eq. 39 and composite cost over (kp3, kv3).
     payload : PayloadComparison
         Fig. 9 on our mechanism, the payload sweep and the adaptive CTC's mass estimate
-        (:func:`hexapilot.payload.compare_payloads`, Table III/IV path-1 gains; a few seconds,
+        (:func:`hexapilot.studies.payload.compare_payloads`, Table III/IV path-1 gains; a few seconds,
         the same in ``--quick``).
     """
 

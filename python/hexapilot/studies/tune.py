@@ -12,8 +12,8 @@ from hexapilot.analysis import delay_margin, linearized_gains
 from hexapilot.io import read_json, write_csv, write_json
 from hexapilot.scenario import Scenario, read_trajectory_csv
 from hexapilot.tuning.cmaes import tune_cmaes
+from hexapilot.tuning.controller import TuningProblem, mass_variants, pilot_params
 from hexapilot.tuning.ga import tune
-from hexapilot.tuning.problem import TuningProblem, mass_variants, pilot_params
 from hexapilot.tuning.results import TuningResult
 
 __all__ = ["delay_margin_of", "make_problem", "run_tuning", "stamp_tuning_folder"]

@@ -7,7 +7,7 @@ manoeuvre and platform, the preset's default washout (:func:`~hexapilot.cueing.d
 and a washout tuned by the GA (:func:`hexapilot.tuning.tune` on a
 :class:`~hexapilot.tuning.cueing.CueingProblem` of that manoeuvre alone) are both run through
 :func:`~hexapilot.cueing.cue`, with verdicts by
-:func:`hexapilot.tuning.cueing_command.verdict`. :func:`render_markdown`, :func:`csv_rows` and
+:func:`hexapilot.studies.cueing_tune.verdict`. :func:`render_markdown`, :func:`csv_rows` and
 :func:`plot_costs` render it.
 
 The genes, controller, step and full GA settings are those of the shipped cueing scenarios
@@ -66,7 +66,7 @@ def record_all(
     Parameters
     ----------
     folder : Path
-        Where the motion CSVs go (:func:`hexapilot.tuning.cueing_command.record_manoeuvres`).
+        Where the motion CSVs go (:func:`hexapilot.studies.cueing_tune.record_manoeuvres`).
     names : sequence of str, optional
         ``"aircraft/manoeuvre"`` names; default :func:`shipped_manoeuvres`.
     duration : float, optional
@@ -77,7 +77,7 @@ def record_all(
     dict
         Name -> AircraftMotion.
     """
-    from hexapilot.tuning.cueing_command import record_manoeuvres
+    from hexapilot.studies.cueing_tune import record_manoeuvres
 
     return record_manoeuvres(shipped_manoeuvres() if names is None else names, folder, duration)
 
@@ -100,7 +100,7 @@ class CueAllRow:
     evaluations : int
         Cost evaluations of the GA.
     verdict : str
-        "yes" or "no" (:func:`hexapilot.tuning.cueing_command.verdict`).
+        "yes" or "no" (:func:`hexapilot.studies.cueing_tune.verdict`).
     """
 
     manoeuvre: str
@@ -192,9 +192,9 @@ def compare_all(
     """
     from hexapilot._core import Platform
     from hexapilot.scenario import load_scenario
+    from hexapilot.studies.cueing_tune import IMPROVEMENT, verdict
     from hexapilot.tuning import tune
     from hexapilot.tuning.cueing import CueingProblem
-    from hexapilot.tuning.cueing_command import IMPROVEMENT, verdict
 
     sc = load_scenario(SETTINGS_SCENARIO) if scenario is None else scenario
     cfg = sc.cueing
