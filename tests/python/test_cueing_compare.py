@@ -13,6 +13,7 @@ import hexapilot as hp
 from hexapilot import cueing as cu
 from hexapilot import scenario
 from hexapilot.cli import main
+from hexapilot.plots import cueing as cueing_plots
 from hexapilot.studies import cue_all
 from hexapilot.studies.cueing_tune import verdict
 
@@ -75,7 +76,7 @@ def test_render_and_csv_from_the_summary(summary):
     rows = cue_all.csv_rows(summary)
     assert len(rows) == 4 and all(len(r) == len(cue_all.CSV_HEADER) for r in rows)
     assert json.loads(json.dumps(summary.as_dict()))["rows"][0]["platform"] == "prototype"
-    cue_all.plot_costs(summary).clf()
+    cueing_plots.plot_costs(summary).clf()
 
 
 def test_a_failing_case_shows_its_status():
@@ -89,7 +90,7 @@ def test_a_failing_case_shows_its_status():
     assert r.verdict == "no"
     text = cue_all.render_markdown(s)
     assert f"| {r.default['status']} / {r.tuned['status']} |" in text
-    cue_all.plot_costs(s).clf()
+    cueing_plots.plot_costs(s).clf()
 
 
 def test_bad_arguments_are_named():

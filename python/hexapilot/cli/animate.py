@@ -10,7 +10,6 @@ from hexapilot.cli.options import (
     add_scenario_options,
     scenario_from_args,
 )
-from hexapilot.cli.simulate import _run_and_record, _with_gains
 from hexapilot.io import CliError, RunFolder, make_meta
 from hexapilot.paper import paper_genes
 from hexapilot.studies import runs
@@ -37,11 +36,11 @@ def cmd_animate(args) -> int:
         kind, genes, origin = runs.resolve_genes(sc, args.controller, args.genes, args.gains_file)
     if args.frames < 2 or args.snapshots < 1 or args.fps < 1:
         raise CliError("--frames must be >= 2, --snapshots and --fps >= 1")
-    sc, params = _with_gains(sc, kind, genes, origin)
+    sc, params = runs.with_gains(sc, kind, genes, origin)
     params.update(frames=args.frames, snapshots=args.snapshots, fps=args.fps)
     meta = make_meta("animate", sc.tuning.seed, params)
     with RunFolder(args.out, meta, overwrite=args.overwrite) as run:
-        res, _ = _run_and_record(run, meta, sc, kind, genes)
+        res, _ = runs.run_and_record(run, meta, sc, kind, genes)
         files = animate.write_animation(
             sc.make_plant(),
             res,

@@ -14,11 +14,10 @@ import numpy as np
 from hexapilot import io as hio
 from hexapilot._core import ClassicalWashout
 from hexapilot.cli.options import add_platform_option, platform_from_arg
-from hexapilot.cueing.chain import cue, default_washout, platform_preset
+from hexapilot.cueing.chain import cue, default_washout
 from hexapilot.cueing.flight import AIRCRAFT, DEFAULT_MANOEUVRE, MANOEUVRES, fly
-from hexapilot.cueing.metrics import POSE_AXES
 from hexapilot.cueing.motion import AircraftMotion
-from hexapilot.cueing.perception import CHANNELS
+from hexapilot.studies import cue as cue_study
 
 
 def register(sub) -> None:
@@ -161,70 +160,6 @@ def washout_from_settings(items, base=None) -> ClassicalWashout:
     return ClassicalWashout.from_vector(v)
 
 
-def _report(r, motion, washout, meta, wall, figures, platform_name="prototype") -> str:
-    m = r.metrics
-    src = motion.source
-    what = (
-        f"{src.get('aircraft')} {src.get('manoeuvre')} (JSBSim {src.get('jsbsim')})"
-        if "aircraft" in src
-        else f"recorded motion {src.get('file', '')}"
-    )
-    lines = [
-        f"# Motion cueing: {what}",
-        "",
-        f"Status: **{r.status}**" + (f" ({r.message})" if r.status != "ok" else "") + ".",
-        (
-            f"{r.t.size} samples at dt = {r.settings['dt']:g} s; head at {r.settings['head']} m in the platform's "
-            f"frame; platform {platform_name}; controller {r.settings['controller']}; wall time {wall:.3f} s."
-        ),
-        "",
-        (
-            "Frames, models and metrics are defined in docs/cueing.md. Perceived errors are in units of the "
-            "perception thresholds."
-        ),
-        "",
-        "| channel | RMS perceived error [thresholds] | false-cue time [s] | shape correlation |",
-        "| --- | ---: | ---: | ---: |",
-    ]
-    for i, c in enumerate(CHANNELS):
-        lines.append(
-            f"| {c} | {m.rms_error[i]:.3g} | {m.false_cue_time[i]:.3g} | {m.correlation[i]:.3f} |"
-        )
-    lines += ["", "| pose axis | share of its range used |", "| --- | ---: |"]
-    lines += [f"| {a} | {m.workspace_used[i]:.3f} |" for i, a in enumerate(POSE_AXES)]
-    lines += [
-        "",
-        f"Peak crank torques [N m]: {', '.join(f'{x:.3g}' for x in m.peak_torque)}.",
-        f"Cost (mean over channels of RMS error + false-cue share): **{m.cost:.4g}**.",
-        "",
-        "## Washout parameters",
-        "",
-        "| parameter | value |",
-        "| --- | ---: |",
-    ]
-    lines += [
-        f"| {k} | {v:.6g} |" for k, v in zip(ClassicalWashout.parameter_names, washout.to_vector())
-    ]
-    if figures:
-        lines += ["", "## Figures", ""] + [
-            f"![{p.stem}]({p.name})" for p in figures if p.suffix == ".png"
-        ]
-        lines += [f"- [{p.name}]({p.name})" for p in figures if p.suffix == ".gif"]
-    return "\n".join(lines) + "\n"
-
-
-def platform_name(platform, given: str | None) -> str:
-    """How a report names the platform: its preset's name, else the file it came from.
-
-    Parameters
-    ----------
-    platform : Platform
-    given : str or None
-        The ``--platform`` value.
-    """
-    return platform_preset(platform) or f"from {given}"
-
-
 def cmd_cue(args) -> int:
     """`hexapilot cue`: a manoeuvre or CSV through washout and loop into a run folder.
 
@@ -295,11 +230,19 @@ def cmd_cue(args) -> int:
         hio.write_npz(run.path("series.npz"), series, meta)
         figures = []
         if not args.no_plots and r.t.size > 1:
-            figures = _figures(r, washout, platform, run, meta, animation=not args.no_animation)
+            figures = cue_study.write_figures(
+                r, washout, platform, run, meta, animation=not args.no_animation
+            )
         hio.write_markdown(
             run.path("REPORT.md"),
-            _report(
-                r, motion, washout, meta, wall, figures, platform_name(platform, args.platform)
+            cue_study.report(
+                r,
+                motion,
+                washout,
+                meta,
+                wall,
+                figures,
+                cue_study.platform_name(platform, args.platform),
             ),
             meta,
         )
@@ -312,36 +255,3 @@ def cmd_cue(args) -> int:
     )
     print(f"wrote {out}")
     return 0 if r.status == "ok" else 1
-
-
-def _figures(r, washout, platform, run, meta, animation: bool):
-    from hexapilot import plots as base_plots
-    from hexapilot.plots import cueing as plots
-
-    home = np.asarray(platform.home_pose)
-    made = [
-        base_plots.save_figure(plots.plot_specific_force(r), run.path("specific_force.png"), meta),
-        base_plots.save_figure(
-            plots.plot_angular_velocity(r), run.path("angular_velocity.png"), meta
-        ),
-        base_plots.save_figure(plots.plot_perceived(r), run.path("perceived.png"), meta),
-        base_plots.save_figure(
-            plots.plot_tilt(r, washout.tilt_rate_limit), run.path("tilt.png"), meta
-        ),
-        base_plots.save_figure(plots.plot_workspace(r, home), run.path("workspace.png"), meta),
-    ]
-    if animation:
-        from hexapilot.plots import animate
-
-        files = animate.write_animation(
-            platform,
-            r,
-            run.tmp,
-            n_snapshots=6,
-            gif_frames=60,
-            fps=15,
-            meta=meta,
-            title="platform under the washout",
-        )
-        made += [files["snapshots"], files["animation"]]
-    return made

@@ -75,6 +75,7 @@ def cmd_cue_all(args) -> int:
 
     from hexapilot import plots as base_plots
     from hexapilot._core import Platform
+    from hexapilot.plots import cueing as cueing_plots
     from hexapilot.scenario import load_scenario
     from hexapilot.studies import cue_all
     from hexapilot.studies.cue_all import SETTINGS_SCENARIO
@@ -134,7 +135,7 @@ def cmd_cue_all(args) -> int:
         hio.write_csv(run.path("cue_all.csv"), cue_all.CSV_HEADER, cue_all.csv_rows(summary), meta)
         figure = None
         if not args.no_plots:
-            base_plots.save_figure(cue_all.plot_costs(summary), run.path("cost.png"), meta)
+            base_plots.save_figure(cueing_plots.plot_costs(summary), run.path("cost.png"), meta)
             figure = "cost.png"
         hio.write_markdown(run.path("REPORT.md"), cue_all.render_markdown(summary, figure), meta)
         out = run.out

@@ -15,26 +15,9 @@ import numpy as np
 from hexapilot import io as hio
 from hexapilot.cli.options import add_platform_option, platform_from_arg
 from hexapilot.cueing.chain import default_washout
-from hexapilot.cueing.delay import PART60_TRANSPORT_DELAY, DelayResult, transport_delay
-from hexapilot.cueing.omct import FREQUENCIES, TEST_NAMES, TESTS, OmctResult, run_omct
-
-#: ``--quick``: every other OMCT frequency, a 5 s settle and one fitted period.
-QUICK = {"frequencies": FREQUENCIES[::2], "settle_time": 5.0, "fit_periods": 1}
-
-OMCT_HEADER = [
-    "test",
-    "omega_rad_s",
-    "amplitude",
-    "status",
-    "gain",
-    "phase_deg",
-    "command_gain",
-    "command_phase_deg",
-    "loop_delay_ms",
-    "residual",
-    "dt_s",
-    "duration_s",
-]
+from hexapilot.cueing.delay import transport_delay
+from hexapilot.cueing.omct import TEST_NAMES, run_omct
+from hexapilot.studies import omct as omct_study
 
 
 def register(sub) -> None:
@@ -94,167 +77,6 @@ def _floats(text: str, option: str) -> list[float]:
         raise ValueError(f"{option} {text!r}: not a comma-separated list of numbers") from None
 
 
-def omct_rows(r: OmctResult) -> list[list]:
-    """The OMCT table's rows (``OMCT_HEADER``), degrees and milliseconds at this edge.
-
-    Parameters
-    ----------
-    r : OmctResult
-    """
-    return [
-        [
-            p.test,
-            p.omega,
-            p.amplitude,
-            p.status,
-            p.gain,
-            float(np.degrees(p.phase)),
-            p.command_gain,
-            float(np.degrees(p.command_phase)),
-            1e3 * p.loop_delay,
-            p.residual,
-            p.dt,
-            p.duration,
-        ]
-        for p in r.points
-    ]
-
-
-def omct_markdown(r: OmctResult) -> str:
-    """The OMCT as Markdown: one table per test (gain, phase in degrees, status per frequency).
-
-    Parameters
-    ----------
-    r : OmctResult
-    """
-    lines = []
-    for test in r.tests:
-        lines += [
-            f"### {test}",
-            "",
-            "| omega [rad/s] | gain | phase [deg] | washout alone: gain | phase [deg] | status |",
-            "| ---: | ---: | ---: | ---: | ---: | --- |",
-        ]
-        for p in sorted((p for p in r.points if p.test == test), key=lambda p: p.omega):
-            lines.append(
-                f"| {p.omega:.3f} | {p.gain:.4g} | {np.degrees(p.phase):.1f} | {p.command_gain:.4g} "
-                f"| {np.degrees(p.command_phase):.1f} | {p.status} |"
-            )
-        lines.append("")
-    return "\n".join(lines)
-
-
-def delay_markdown(d: DelayResult) -> str:
-    """The delay section: per axis, the worst, and the verdict against each Part 60 limit.
-
-    Parameters
-    ----------
-    d : DelayResult
-    """
-    ms = 1e3
-    lines = [
-        f"Step of each channel of the aircraft's motion at t = {d.settings['step_time_s']:g} s from "
-        f"trim; delay = time until the platform's response at the head first exceeds "
-        f"{100 * d.fraction:g} % of the peak of the washout's commanded response (resolution: "
-        f"the step dt = {ms * d.dt:g} ms).",
-        "",
-        "| axis | step | delay [ms] | washout alone [ms] | status |",
-        "| --- | ---: | ---: | ---: | --- |",
-    ]
-    lines += [
-        f"| {a.test} | {a.amplitude:g} | {ms * a.delay:.1f} | {ms * a.command_delay:.1f} | {a.status} |"
-        for a in d.axes
-    ]
-    verdicts = d.verdicts()
-    lines += [
-        "",
-        f"Worst: **{ms * d.worst:.1f} ms**.",
-        "",
-        "| 14 CFR Part 60 limit (test 4.a.2, Transport Delay) | limit [ms] | measured [ms] | verdict |",
-        "| --- | ---: | ---: | --- |",
-    ]
-    lines += [
-        f"| {k} | {ms * v:.0f} | {ms * d.worst:.1f} | {'pass' if verdicts[k] else 'FAIL'} |"
-        for k, v in PART60_TRANSPORT_DELAY.items()
-    ]
-    lines += [
-        "",
-        "Part 60 times the whole simulator from the pilot's control; this is the motion system's "
-        "share (washout and closed loop), with no flight model, host computer, sensor or "
-        "actuator latency in it (docs/cueing.md).",
-    ]
-    return "\n".join(lines)
-
-
-def _phase_delay_line(r: OmctResult) -> str:
-    """The loop's phase-derived equivalent delay at the highest frequency of each direct test."""
-    direct = [t.name for t in TESTS if t.input_channel == t.output_channel and t.name in r.tests]
-    parts = []
-    for name in direct:
-        ps = [p for p in r.points if p.test == name and np.isfinite(p.gain)]
-        if ps:
-            p = max(ps, key=lambda p: p.omega)
-            parts.append(f"{name} {1e3 * p.loop_delay:.2f} ms at {p.omega:.3g} rad/s")
-    if not parts:
-        return "Phase-derived: no direct test was followed."
-    return (
-        "Phase-derived (the loop's share, -(phase - washout phase) / omega, at each direct test's "
-        "highest frequency): " + "; ".join(parts) + "."
-    )
-
-
-def report(r: OmctResult, d: DelayResult, platform_label: str, wall: float, figures) -> str:
-    """REPORT.md of an ``omct`` run.
-
-    Parameters
-    ----------
-    r : OmctResult
-    d : DelayResult
-    platform_label : str
-        The platform's name in the report.
-    wall : float
-        Wall time of the computation [s].
-    figures : list of Path
-        Figures written (linked).
-    """
-    counts = {}
-    for p in r.points:
-        counts[p.status] = counts.get(p.status, 0) + 1
-    status = ", ".join(f"{n} {k}" for k, n in sorted(counts.items()))
-    lines = [
-        f"# Objective motion cueing test and transport delay: platform {platform_label}",
-        "",
-        f"{len(r.points)} points ({len(r.tests)} tests x {len(r.frequencies)} frequencies): {status}. "
-        f"Wall time {wall:.2f} s.",
-        "",
-        "In the spirit of ICAO 9625 ed. 3, Attachment F (the OMCT; docs/cueing.md says what each "
-        "test compares): each point drives the whole chain (aircraft motion -> washout -> closed "
-        "loop -> motion at the pilot's head) with a sinusoid, settles, and fits gain and phase over "
-        "whole periods. 'washout alone' is the commanded motion (a perfect loop). A point with a "
-        "loop failure has no gain; 'input_limited', 'tilt_rate_limited' and 'saturated' points "
-        "are not linear responses.",
-        "",
-        "## Transport delay",
-        "",
-        delay_markdown(d),
-        "",
-        _phase_delay_line(r),
-        "",
-        "## OMCT",
-        "",
-    ]
-    lines += [f"![{p.stem}]({p.name})" for p in figures] + ([""] if figures else [])
-    lines += [
-        omct_markdown(r),
-        "## Washout parameters",
-        "",
-        "| parameter | value |",
-        "| --- | ---: |",
-    ]
-    lines += [f"| {k} | {v:.6g} |" for k, v in r.settings["washout"].items()]
-    return "\n".join(lines) + "\n"
-
-
 def cmd_omct(args) -> int:
     """`hexapilot omct`: the OMCT and the transport delay into a run folder; returns the exit code.
 
@@ -266,11 +88,12 @@ def cmd_omct(args) -> int:
     args : argparse.Namespace
         The parsed options (see :func:`register`).
     """
-    from hexapilot.cli.cue import platform_name, washout_from_settings
+    from hexapilot.cli.cue import washout_from_settings
+    from hexapilot.studies.cue import platform_name
 
     platform = platform_from_arg(args.platform)
     washout = washout_from_settings(args.set, default_washout(platform))
-    kw = dict(QUICK) if args.quick else {}
+    kw = dict(omct_study.QUICK) if args.quick else {}
     if args.frequencies:
         kw["frequencies"] = _floats(args.frequencies, "--frequencies")
     tests = None
@@ -297,8 +120,8 @@ def cmd_omct(args) -> int:
         r = run_omct(platform, washout, tests=tests, amplitudes=amplitudes, **kw)
         d = transport_delay(platform, washout, amplitudes=amplitudes)
         wall = time.perf_counter() - t0
-        hio.write_csv(run.path("omct.csv"), OMCT_HEADER, omct_rows(r), meta)
-        hio.write_markdown(run.path("omct.md"), omct_markdown(r), meta)
+        hio.write_csv(run.path("omct.csv"), omct_study.OMCT_HEADER, omct_study.omct_rows(r), meta)
+        hio.write_markdown(run.path("omct.md"), omct_study.omct_markdown(r), meta)
         hio.write_csv(
             run.path("delay.csv"),
             ["axis", "amplitude", "delay_s", "command_delay_s", "threshold", "status"],
@@ -316,7 +139,9 @@ def cmd_omct(args) -> int:
             figures.append(
                 base_plots.save_figure(plots.plot_omct(r, label), run.path("omct.png"), meta)
             )
-        hio.write_markdown(run.path("REPORT.md"), report(r, d, label, wall, figures), meta)
+        hio.write_markdown(
+            run.path("REPORT.md"), omct_study.report(r, d, label, wall, figures), meta
+        )
         out = run.out
     verdicts = d.verdicts()
     print(

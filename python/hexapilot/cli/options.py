@@ -6,8 +6,6 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from hexapilot.genes import CONTROLLERS
 from hexapilot.io import CliError
 from hexapilot.scenario import builtin_scenarios, load_scenario
@@ -22,8 +20,6 @@ __all__ = [
     "pair",
     "platform_from_arg",
     "scenario_from_args",
-    "seed_everything",
-    "write_config",
 ]
 
 # --- option helpers ----------------------------------------------------------------------------
@@ -276,39 +272,3 @@ def _on_platform(sc, platform):
         merged.update(own)
         o[table] = merged
     return sc.with_overrides(o)
-
-
-def seed_everything(seed: int) -> None:
-    """Seed Python's and numpy's global generators (DEAP draws from ``random``).
-
-    Parameters
-    ----------
-    seed : int
-        The seed.
-    """
-    import random
-
-    random.seed(seed)
-    np.random.seed(seed % (2**32))
-
-
-def write_config(path: Path, meta: dict, sc) -> None:
-    """Write the scenario as run (every default filled in) as ``config.toml``, atomically.
-
-    Parameters
-    ----------
-    path : Path
-        The file.
-    meta : dict
-        The run's metadata (a header comment).
-    sc : Scenario
-        The scenario as run.
-    """
-    from hexapilot.io import write_atomic
-
-    head = (
-        f"# hexapilot {meta['hexapilot_version']}, command {meta['command']}, seed "
-        f"{meta['seed']}, created {meta['created']}\n# The scenario as run (all defaults "
-        "filled in); give it back with --scenario FILE.\n"
-    )
-    write_atomic(path, head + sc.to_toml())

@@ -2,53 +2,19 @@
 
 from __future__ import annotations
 
-import time
-
 from hexapilot.cli.options import (
     add_gains_options,
     add_out_options,
     add_scenario_options,
     scenario_from_args,
-    write_config,
 )
-from hexapilot.io import RunFolder, make_meta, write_json
+from hexapilot.io import RunFolder, make_meta
 from hexapilot.studies import runs
 
 __all__ = ["cmd_simulate", "register"]
 
 
 # --- simulate ----------------------------------------------------------------------------------
-
-
-def _with_gains(sc, kind: str, genes, origin: str):
-    """The scenario with its controller and genes set, and the run's parameters."""
-    sc = sc.with_overrides({"controller": {"type": kind, "genes": [float(g) for g in genes]}})
-    params = {
-        "scenario": sc.name,
-        "controller": kind,
-        "genes": genes,
-        "gains_from": origin,
-        "t_span": sc.t_span,
-        "dt": sc.dt,
-    }
-    return sc, params
-
-
-def _run_and_record(run, meta: dict, sc, kind: str, genes):
-    """Run the scenario into ``run``: config.toml, metrics.json (with the wall time and, with
-    the pilot, the delay margins), series.csv/npz. Returns the result and its metrics."""
-    write_config(run.path("config.toml"), meta, sc)
-    t0 = time.perf_counter()
-    res = runs.run_scenario(sc, kind, genes)
-    m = runs.result_metrics(res)
-    m["wall_time_s"] = time.perf_counter() - t0
-    if sc.pilot.enabled:
-        from hexapilot.studies.tune import delay_margin_of
-
-        m["delay_margin"] = delay_margin_of(kind, genes, sc.make_pilot())
-    write_json(run.path("metrics.json"), m, meta)
-    runs.write_series(run.path, res, "series", meta)
-    return res, m
 
 
 def cmd_simulate(args) -> int:
@@ -63,11 +29,11 @@ def cmd_simulate(args) -> int:
 
     sc = scenario_from_args(args)
     kind, genes, origin = runs.resolve_genes(sc, args.controller, args.genes, args.gains_file)
-    sc, params = _with_gains(sc, kind, genes, origin)
+    sc, params = runs.with_gains(sc, kind, genes, origin)
     params.update(hold=sc.hold, pilot=sc.raw["pilot"], plant=sc.raw["plant"], model=sc.raw["model"])
     meta = make_meta("simulate", sc.tuning.seed, params)
     with RunFolder(args.out, meta, overwrite=args.overwrite) as run:
-        res, m = _run_and_record(run, meta, sc, kind, genes)
+        res, m = runs.run_and_record(run, meta, sc, kind, genes)
         if not args.no_plots and len(res.t) > 1:
             fig = plots.plot_simulation(res, f"{sc.name}, {kind.upper()}")
             plots.save_figure(fig, run.path("simulation.png"), meta)

@@ -5,20 +5,14 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from hexapilot.cli.options import (
-    add_scenario_options,
-    eprint,
-    floats,
-    pair,
-    scenario_from_args,
-    seed_everything,
-    write_config,
-)
+from hexapilot.cli.options import add_scenario_options, eprint, floats, pair, scenario_from_args
 from hexapilot.genes import CONTROLLERS
-from hexapilot.io import CliError, RunFolder, make_meta, read_json, write_json
+from hexapilot.io import CliError, read_json
 from hexapilot.scenario import load_scenario
-from hexapilot.studies import runs
+from hexapilot.studies import cueing_tune, runs
+from hexapilot.studies import tune as tune_study
 from hexapilot.tuning.checkpoint import CheckpointError
+from hexapilot.tuning.results import TuningInterrupted
 
 # --- tune --------------------------------------------------------------------------------------
 
@@ -137,160 +131,50 @@ def _tune_setup(args):
     return sc, settings, out, False
 
 
-def _describe_tuning(sc, st: dict, problem) -> str:
-    kind = st["controller"]
-    masses = st["robust_masses"]
-    pilot = problem.pilot
-    return (
-        f"tuning {kind} on {sc.name} with {st['optimizer']} (population {st['population']}, "
-        f"generations {st['generations']}, seed {st['seed']}, cost {st['cost']}"
-        + (f", plants with platform mass {masses} kg" if masses else "")
-        + (f", pilot T = {pilot.delay:g} s, t_lag = {pilot.lag:g} s" if pilot else "")
-        + ")"
-    )
-
-
-def tune_in_folder(
-    problem, sc, st: dict, args, run: RunFolder, out, resume: bool, how: dict, on_start
-):
-    """Run a scenario's tuning into its locked, in-place run folder (``tune`` and its cueing
-    form share this). Returns the result, or None if it was interrupted (Ctrl-C): the manifest
-    then says ``interrupted`` and how to resume.
-
-    Parameters
-    ----------
-    problem : TuningProblem or CueingProblem
-        What is tuned.
-    sc : Scenario
-        The scenario it came from.
-    st : dict
-        The resolved tuning settings (seed, optimizer, population, generations).
-    args : argparse.Namespace
-        The command's options (overwrite, no_progress, dask_scheduler).
-    run : RunFolder
-        The run folder, written in place.
-    out : path
-        The run folder as the user named it (for the messages).
-    resume : bool
-        Resume from the folder's checkpoint.
-    how : dict
-        Extra manifest keys (how to resume).
-    on_start : callable
-        Called once every check has passed, before the folder changes.
-    """
-    from hexapilot import tuning
-    from hexapilot.studies import tune as tune_study
-
-    try:
-        return tune_study.run_tuning(
-            problem,
-            sc,
-            run.out,
-            seed=st["seed"],
-            optimizer=st["optimizer"],
-            population=st["population"],
-            generations=st["generations"],
-            resume=resume,
-            overwrite=args.overwrite,
-            progress=not args.no_progress,
-            scheduler=args.dask_scheduler,
-            on_start=on_start,
-        )
-    except tuning.TuningInterrupted as exc:
-        run.write_manifest("interrupted", generation=exc.generation, **how)
-        run.published = True  # the manifest says what happened; keep it
-        eprint(f"interrupted: the checkpoint of generation {exc.generation} is in {out}")
-        eprint(f"resume with: hexapilot tune --resume {out}")
-        return None
-    except (FileExistsError, CheckpointError) as exc:
-        raise CliError(str(exc)) from None
-
-
 def cmd_tune(args) -> int:
-    """``hexapilot tune``: tune a controller into a run folder (or resume one); a refused
-    command writes nothing.
+    """``hexapilot tune``: tune a controller (or a cueing scenario's washout) into a run folder,
+    or resume one; a refused command writes nothing.
 
     Parameters
     ----------
     args : argparse.Namespace
         The parsed options.
     """
-    from hexapilot import tuning
-    from hexapilot.studies import tune as tune_study
-
     sc, st, out, resume = _tune_setup(args)
-    if sc.cueing is not None:  # a cueing scenario: the washout is tuned (docs/cueing.md)
-        from hexapilot.cli.tune_cueing import cmd_tune_cueing
-
-        return cmd_tune_cueing(args, sc, st, out, resume)
-    kind = st["controller"]
-    problem = tune_study.make_problem(sc, kind, threads=args.threads)
-    params = {
-        "scenario": sc.name,
-        "scenario_source": sc.source,
-        **st,
-        "bounds": problem.bounds.to_dict(),
-        "pilot": tuning.controller.pilot_params(problem.pilot),
-        "threads": args.threads,
-        "dask_scheduler": args.dask_scheduler,
-    }
-    meta = make_meta("tune", st["seed"], params)
-    how = {"resume": f"hexapilot tune --resume {out}"}
-    with RunFolder(out, meta, overwrite=args.overwrite, in_place=True, check=not resume) as run:
-
-        def on_start() -> None:  # every check passed: from here on the folder changes
-            run.start(how)
-            if not resume:
-                write_config(run.path("config.toml"), meta, sc)
-            write_json(run.path("tune.json"), {"settings": st}, meta)
-
-        seed_everything(st["seed"])
-        eprint(_describe_tuning(sc, st, problem))
-        result = tune_in_folder(problem, sc, st, args, run, out, resume, how, on_start)
-        if result is None:
-            return 130
-        best, res = _finish_tuning(run, sc, result, problem, meta, args.no_plots)
-    _print_tuning(result, best, res, problem, out)
-    if not math.isfinite(result.best_cost):
+    study = tune_study.tune_scenario if sc.cueing is None else cueing_tune.tune_cueing_scenario
+    try:
+        done = study(
+            sc,
+            st,
+            out,
+            resume=resume,
+            how={"resume": f"hexapilot tune --resume {out}"},
+            threads=args.threads,
+            overwrite=args.overwrite,
+            progress=not args.no_progress,
+            scheduler=args.dask_scheduler,
+            figures=not args.no_plots,
+            log=eprint,
+        )
+    except TuningInterrupted as exc:
+        eprint(f"interrupted: the checkpoint of generation {exc.generation} is in {out}")
+        eprint(f"resume with: hexapilot tune --resume {out}")
+        return 130
+    except (FileExistsError, CheckpointError) as exc:
+        raise CliError(str(exc)) from None
+    if sc.cueing is None:
+        _print_tuning(done.result, done.best, done.run, done.problem, out)
+    else:
+        _print_cueing(done.result, done.summary, out)
+    if not math.isfinite(done.result.best_cost):
         eprint(
             "no gene vector gave a successful run (every cost is inf): widen the bounds, "
             "or run more generations"
+            if sc.cueing is None
+            else "no washout gave a successful run on every manoeuvre (every cost is inf)"
         )
         return 1
     return 0
-
-
-def _finish_tuning(run, sc, result, problem, meta: dict, no_plots: bool):
-    """best.json and logbook.csv stamped, the best gains run on the scenario, the figures,
-    and the complete manifest. Returns best.json's content and the best gains' run."""
-    from hexapilot import plots
-    from hexapilot.studies.tune import stamp_tuning_folder
-
-    out, kind, st = run.out, result.controller, meta["parameters"]
-    best, rows = stamp_tuning_folder(out, result, problem, meta)
-    # The best gains on the scenario (with the pilot if tuned with it).
-    sc_run = sc.with_overrides({"pilot": {"enabled": True}}) if problem.pilot else sc
-    res = runs.run_scenario(sc_run, kind, result.best_genes)
-    write_json(out / "best_run.json", runs.result_metrics(res), meta)
-    if not no_plots:
-        if rows:
-            plots.save_figure(
-                plots.plot_logbook(rows, f"{st['optimizer']} {kind} on {sc.name}"),
-                out / "convergence.png",
-                meta,
-            )
-        if len(res.t) > 1:
-            plots.save_figure(
-                plots.plot_simulation(res, f"{sc.name}, tuned {kind.upper()}"),
-                out / "best_run.png",
-                meta,
-            )
-    run.publish(
-        evaluations=result.evaluations,
-        wall_time_s=result.wall_time,
-        evals_per_second=result.evals_per_second,
-    )
-    return best, res
 
 
 def _print_tuning(result, best: dict, res, problem, out: Path) -> None:
@@ -365,3 +249,16 @@ def register(sub) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.set_defaults(func=cmd_tune)
+
+
+def _print_cueing(result, summary: dict, out: Path) -> None:
+    print(
+        f"best cost {result.best_cost:.6g} after {result.evaluations} evaluations "
+        f"({result.wall_time:.1f} s, {result.evals_per_second:.1f} evaluations/s)"
+    )
+    for r in summary["manoeuvres"]:
+        print(
+            f"{r['name']:<16} {r['role']:<9} default {r['default']['cost']:.4g}  tuned "
+            f"{r['tuned']['cost']:.4g}  verdict {r['verdict']}"
+        )
+    print(f"generalises: {summary['generalises']}; wrote {out}/REPORT.md")

@@ -7,6 +7,8 @@ every function takes a :class:`~hexapilot.cueing.CueingResult` (or an
 
 from __future__ import annotations
 
+import math
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -234,5 +236,58 @@ def plot_omct(r, title=""):
         axes[2 * (k // cols) + 1, k % cols].axis("off")
     if title:
         fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def plot_costs(summary):
+    """Bars of the default and tuned cost per manoeuvre (log scale), one panel per platform; a
+    failed run (inf) is a hatched bar to the panel's top, labelled "failed".
+
+    Parameters
+    ----------
+    summary : CueAllSummary
+        As :func:`hexapilot.studies.cue_all.compare_all` returns.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    names = list(dict.fromkeys(r.manoeuvre for r in summary.rows))
+    fig, axes = plt.subplots(
+        len(summary.platforms), 1, figsize=(9, 3.2 * len(summary.platforms)), squeeze=False
+    )
+    finite = [
+        c for r in summary.rows for c in (r.default["cost"], r.tuned["cost"]) if math.isfinite(c)
+    ]
+    top = 1.5 * max(finite) if finite else 1.0
+    bottom = 0.5 * min(finite) if finite and min(finite) > 0 else 0.01
+    x = np.arange(len(names))
+    for ax, pname in zip(axes[:, 0], summary.platforms):
+        by = {r.manoeuvre: r for r in summary.rows if r.platform == pname}
+        for k, (case, colour) in enumerate((("default", "0.6"), ("tuned", "C0"))):
+            vals = [by[n].__dict__[case]["cost"] if n in by else math.nan for n in names]
+            h = [v if math.isfinite(v) else top for v in vals]
+            bars = ax.bar(x + (k - 0.5) * 0.38, h, 0.38, color=colour, label=case)
+            for b, v in zip(bars, vals):
+                if not math.isfinite(v):
+                    b.set_hatch("//")
+                    b.set_alpha(0.4)
+                    ax.text(
+                        b.get_x() + b.get_width() / 2,
+                        top,
+                        "failed",
+                        ha="center",
+                        va="top",
+                        fontsize=7,
+                        rotation=90,
+                    )
+        ax.set_xticks(x, names, rotation=20, fontsize=8)
+        ax.set_ylabel("cueing cost [-]")
+        ax.set_title(pname, fontsize=10)
+        ax.set_yscale("log")
+        ax.set_ylim(bottom, top * 1.5)
+        ax.legend(fontsize=8)
+    fig.suptitle("Default against tuned cueing cost (lower is better)", fontsize=11)
     fig.tight_layout()
     return fig

@@ -7,8 +7,8 @@ manoeuvre and platform, the preset's default washout (:func:`~hexapilot.cueing.d
 and a washout tuned by the GA (:func:`hexapilot.tuning.tune` on a
 :class:`~hexapilot.tuning.cueing.CueingProblem` of that manoeuvre alone) are both run through
 :func:`~hexapilot.cueing.cue`, with verdicts by
-:func:`hexapilot.studies.cueing_tune.verdict`. :func:`render_markdown`, :func:`csv_rows` and
-:func:`plot_costs` render it.
+:func:`hexapilot.studies.cueing_tune.verdict`. :func:`render_markdown` and :func:`csv_rows` render it, and
+:func:`hexapilot.plots.cueing.plot_costs` draws it.
 
 The genes, controller, step and full GA settings are those of the shipped cueing scenarios
 (:data:`SETTINGS_SCENARIO`); :data:`QUICK` makes a run of about half a minute.
@@ -37,7 +37,6 @@ __all__ = [
     "CueAllSummary",
     "compare_all",
     "csv_rows",
-    "plot_costs",
     "record_all",
     "render_markdown",
     "shipped_manoeuvres",
@@ -326,7 +325,7 @@ def render_markdown(summary: CueAllSummary, figure: str | None = None) -> str:
     summary : CueAllSummary
         As :func:`compare_all` returns.
     figure : str, optional
-        The file name of the cost figure to show (:func:`plot_costs`).
+        The file name of the cost figure to show (:func:`hexapilot.plots.cueing.plot_costs`).
     """
     s = summary.settings
     lines = [
@@ -391,61 +390,3 @@ def render_markdown(summary: CueAllSummary, figure: str | None = None) -> str:
         "",
     ]
     return "\n".join(lines)
-
-
-def plot_costs(summary: CueAllSummary):
-    """Bars of the default and tuned cost per manoeuvre (log scale), one panel per platform; a
-    failed run (inf) is a hatched bar to the panel's top, labelled "failed".
-
-    Parameters
-    ----------
-    summary : CueAllSummary
-        As :func:`compare_all` returns.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    names = list(dict.fromkeys(r.manoeuvre for r in summary.rows))
-    fig, axes = plt.subplots(
-        len(summary.platforms), 1, figsize=(9, 3.2 * len(summary.platforms)), squeeze=False
-    )
-    finite = [
-        c for r in summary.rows for c in (r.default["cost"], r.tuned["cost"]) if math.isfinite(c)
-    ]
-    top = 1.5 * max(finite) if finite else 1.0
-    bottom = 0.5 * min(finite) if finite and min(finite) > 0 else 0.01
-    x = np.arange(len(names))
-    for ax, pname in zip(axes[:, 0], summary.platforms):
-        by = {r.manoeuvre: r for r in summary.rows if r.platform == pname}
-        for k, (case, colour) in enumerate((("default", "0.6"), ("tuned", "C0"))):
-            vals = [by[n].__dict__[case]["cost"] if n in by else math.nan for n in names]
-            h = [v if math.isfinite(v) else top for v in vals]
-            bars = ax.bar(x + (k - 0.5) * 0.38, h, 0.38, color=colour, label=case)
-            for b, v in zip(bars, vals):
-                if not math.isfinite(v):
-                    b.set_hatch("//")
-                    b.set_alpha(0.4)
-                    ax.text(
-                        b.get_x() + b.get_width() / 2,
-                        top,
-                        "failed",
-                        ha="center",
-                        va="top",
-                        fontsize=7,
-                        rotation=90,
-                    )
-        ax.set_xticks(x, names, rotation=20, fontsize=8)
-        ax.set_ylabel("cueing cost [-]")
-        ax.set_title(pname, fontsize=10)
-        ax.set_yscale("log")
-        ax.set_ylim(bottom, top * 1.5)
-        ax.legend(fontsize=8)
-    fig.suptitle("Default against tuned cueing cost (lower is better)", fontsize=11)
-    fig.tight_layout()
-    return fig

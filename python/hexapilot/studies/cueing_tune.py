@@ -11,28 +11,36 @@ stated criterion on the costs: "better" when the tuned cost is finite and at mos
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
-from collections.abc import Iterable, Mapping, Sequence
+import shutil
+import tempfile
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from hexapilot.cueing import CHANNELS, AircraftMotion, cue, fly, workspace_ranges
+from hexapilot.io import RunFolder, make_meta, write_json, write_markdown
 from hexapilot.scenario import Scenario
+from hexapilot.studies.runs import write_config
+from hexapilot.studies.tune import seed_everything, stamp_tuning_folder, tune_in_folder
 from hexapilot.tuning.cueing import CueingProblem
 
 __all__ = [
     "IMPROVEMENT",
     "MOTIONS_FOLDER",
     "REPORT_METRICS",
+    "TunedCueing",
     "compare_cueing",
     "display_name",
     "make_cueing_problem",
     "motion_file_name",
     "record_manoeuvres",
     "render_cueing_report",
+    "tune_cueing_scenario",
     "verdict",
 ]
 
@@ -351,3 +359,152 @@ def render_cueing_report(summary: Mapping[str, Any], title: str) -> str:
         lines.append(f"| {n} | {_num(g['default'])} | {_num(g['tuned'])} | [{lo:.4g}, {hi:.4g}] |")
     lines += ["", "Washout parameters not listed keep their defaults (docs/cueing.md).", ""]
     return "\n".join(lines)
+
+
+@dataclasses.dataclass
+class TunedCueing:
+    """What :func:`tune_cueing_scenario` computed and wrote.
+
+    Attributes
+    ----------
+    result : TuningResult
+        The optimiser's result.
+    summary : dict
+        :func:`compare_cueing`'s summary (``cueing_report.json``).
+    problem : CueingProblem
+        What was tuned.
+    """
+
+    result: Any
+    summary: dict
+    problem: CueingProblem
+
+
+def tune_cueing_scenario(
+    sc: Scenario,
+    st: dict,
+    out: Path,
+    *,
+    resume: bool = False,
+    how: dict | None = None,
+    threads: int | None = None,
+    overwrite: bool = False,
+    progress: bool = True,
+    scheduler: str | None = None,
+    figures: bool = True,
+    log: Callable[[str], None] | None = None,
+) -> TunedCueing:
+    """Tune a cueing scenario's washout into a run folder written in place (or resume one).
+
+    Every manoeuvre (tuned on and held out) is recorded once, before the run starts, into a
+    temporary folder and read back; the run folder keeps the copies in ``motions/``, which a
+    resumed run reads instead of recording again. After the tuning: ``best.json``,
+    ``logbook.csv``, ``cueing_report.json`` (the summary of numbers), ``REPORT.md`` (rendered
+    from it) and ``convergence.png``. An interruption leaves the manifest ``interrupted``
+    (:class:`~hexapilot.tuning.TuningInterrupted` propagates).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The cueing scenario.
+    st : dict
+        The run's settings (as ``tune.json`` records them).
+    out : Path
+        The run folder.
+    resume : bool
+        Continue the run checkpointed in ``out``.
+    how : dict, optional
+        Manifest keys saying how to resume.
+    threads : int, optional
+        Evaluation threads (None: all cores).
+    overwrite : bool
+        Start afresh in an existing run folder.
+    progress : bool
+        Show a progress bar.
+    scheduler : str, optional
+        A Dask scheduler's address.
+    figures : bool
+        Draw convergence.png.
+    log : callable str -> None, optional
+        Where the line saying what is tuned goes.
+
+    Raises
+    ------
+    ValueError, OSError
+        A manoeuvre that cannot be recorded or read (naming it), before anything is written.
+    """
+    from hexapilot import plots
+
+    cfg = sc.cueing
+    unused = ("robust_masses", "robust_aggregate", "pilot_aware", "kv_bounds", "kp_bounds")
+    st = {k: v for k, v in st.items() if k not in unused}
+    st.update(controller="cueing", cost="cueing")
+    names = list(cfg.manoeuvres) + list(cfg.holdout)
+    how = dict(how or {})
+    with tempfile.TemporaryDirectory() as tmp:
+        cache = out / MOTIONS_FOLDER if resume else Path(tmp)
+        try:
+            motions = record_manoeuvres(names, cache, cfg.duration)
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"recording the manoeuvres: {exc}") from None
+        tuned_on = [display_name(n) for n in cfg.manoeuvres]
+        problem = make_cueing_problem(sc, {n: motions[n] for n in tuned_on}, threads=threads)
+        params = {
+            "scenario": sc.name,
+            "scenario_source": sc.source,
+            **st,
+            "bounds": problem.bounds.to_dict(),
+            "manoeuvres": tuned_on,
+            "holdout": [n for n in motions if n not in tuned_on],
+            "threads": threads,
+            "dask_scheduler": scheduler,
+        }
+        meta = make_meta("tune", st["seed"], params)
+        with RunFolder(out, meta, overwrite=overwrite, in_place=True, check=not resume) as run:
+
+            def on_start() -> None:  # every check passed: from here on the folder changes
+                run.start(how)
+                if not resume:
+                    write_config(run.path("config.toml"), meta, sc)
+                    shutil.copytree(cache, run.path(MOTIONS_FOLDER))
+                write_json(run.path("tune.json"), {"settings": st}, meta)
+
+            seed_everything(st["seed"])
+            if log is not None:
+                log(
+                    f"tuning the washout ({problem.n_genes} genes) on {', '.join(tuned_on)} with "
+                    f"{st['optimizer']} (population {st['population']}, generations "
+                    f"{st['generations']}, seed {st['seed']}, cueing cost, {cfg.aggregate})"
+                )
+            result = tune_in_folder(
+                problem,
+                sc,
+                st,
+                run,
+                resume=resume,
+                how=how,
+                on_start=on_start,
+                overwrite=overwrite,
+                progress=progress,
+                scheduler=scheduler,
+            )
+            _, rows = stamp_tuning_folder(run.out, result, problem, meta)
+            summary = compare_cueing(problem, result.best_genes, motions)
+            write_json(run.out / "cueing_report.json", summary, meta)
+            write_markdown(
+                run.out / "REPORT.md",
+                render_cueing_report(summary, f"Cueing tuned: {sc.name}"),
+                meta,
+            )
+            if figures and rows:
+                plots.save_figure(
+                    plots.plot_logbook(rows, f"{st['optimizer']} washout on {sc.name}"),
+                    run.out / "convergence.png",
+                    meta,
+                )
+            run.publish(
+                evaluations=result.evaluations,
+                wall_time_s=result.wall_time,
+                evals_per_second=result.evals_per_second,
+            )
+    return TunedCueing(result=result, summary=summary, problem=problem)

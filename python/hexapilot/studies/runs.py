@@ -10,19 +10,23 @@ from __future__ import annotations
 
 import json
 import math
+import time
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from hexapilot.analysis import delay_margin, linearized_gains
 from hexapilot.genes import CONTROLLERS, gene_names
-from hexapilot.io import CliError, read_json, write_csv, write_npz
+from hexapilot.io import CliError, read_json, write_atomic, write_csv, write_json, write_npz
 from hexapilot.paper import PATHS, paper_genes
 from hexapilot.scenario import AXIS_NAMES_DEG, Scenario, parse_genes
 from hexapilot.simulation import SERIES, simulate
 
 __all__ = [
     "SERIES_COLUMNS",
+    "delay_margin_of",
     "format_genes",
     "format_metrics",
     "genes_from_best",
@@ -30,8 +34,11 @@ __all__ = [
     "paper_table",
     "resolve_genes",
     "result_metrics",
+    "run_and_record",
     "run_scenario",
+    "with_gains",
     "work_energy",
+    "write_config",
     "write_series",
 ]
 
@@ -368,3 +375,98 @@ def _numbers(values, field: str, source: str) -> list[float]:
         raise CliError(
             f"--gains-file: {source}: '{field}' must hold numbers, got {values!r}"
         ) from None
+
+
+# --- a run's records ---------------------------------------------------------------------------
+
+
+def write_config(path: Path, meta: dict, sc) -> None:
+    """Write the scenario as run (every default filled in) as ``config.toml``, atomically.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+    meta : dict
+        The run's metadata (a header comment).
+    sc : Scenario
+        The scenario as run.
+    """
+    head = (
+        f"# hexapilot {meta['hexapilot_version']}, command {meta['command']}, seed "
+        f"{meta['seed']}, created {meta['created']}\n# The scenario as run (all defaults "
+        "filled in); give it back with --scenario FILE.\n"
+    )
+    write_atomic(path, head + sc.to_toml())
+
+
+def with_gains(sc, kind: str, genes, origin: str):
+    """The scenario with its controller and genes set, and the run's parameters.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+    kind : str
+        The controller (:data:`hexapilot.genes.CONTROLLERS`).
+    genes : array_like (G,)
+        Its genes.
+    origin : str
+        Where the genes come from (recorded in the parameters).
+    """
+    sc = sc.with_overrides({"controller": {"type": kind, "genes": [float(g) for g in genes]}})
+    params = {
+        "scenario": sc.name,
+        "controller": kind,
+        "genes": genes,
+        "gains_from": origin,
+        "t_span": sc.t_span,
+        "dt": sc.dt,
+    }
+    return sc, params
+
+
+def run_and_record(run, meta: dict, sc, kind: str, genes):
+    """Run the scenario into ``run``: config.toml, metrics.json (with the wall time and, with
+    the pilot, the delay margins), series.csv/npz. Returns the result and its metrics.
+
+    Parameters
+    ----------
+    run : RunFolder
+        The run folder being written.
+    meta : dict
+        The run's metadata.
+    sc : Scenario
+        The scenario (its controller and genes set: :func:`with_gains`).
+    kind : str
+        The controller.
+    genes : array_like (G,)
+        Its genes.
+    """
+    write_config(run.path("config.toml"), meta, sc)
+    t0 = time.perf_counter()
+    res = run_scenario(sc, kind, genes)
+    m = result_metrics(res)
+    m["wall_time_s"] = time.perf_counter() - t0
+    if sc.pilot.enabled:
+        m["delay_margin"] = delay_margin_of(kind, genes, sc.make_pilot())
+    write_json(run.path("metrics.json"), m, meta)
+    write_series(run.path, res, "series", meta)
+    return res, m
+
+
+def delay_margin_of(controller: str, genes: Any, pilot: Any) -> dict:
+    """The delay margins of gains with a pilot, as a dict (margins in s, phase in degrees).
+
+    For NCT, the small-error gains k delta^(alpha - 1) (:func:`hexapilot.linearized_gains`).
+
+    Parameters
+    ----------
+    controller : {"ctc", "nct"}
+        The controller.
+    genes : array_like (G,)
+        Its genes.
+    pilot : Pilot
+        The pilot block.
+    """
+    return delay_margin(*linearized_gains(genes, controller), pilot).as_dict()
