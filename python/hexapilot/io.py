@@ -36,8 +36,8 @@ from typing import Any
 import numpy as np
 
 __all__ = [
-    "CliError",
     "RunFolder",
+    "RunFolderError",
     "check_out_dir",
     "jsonable",
     "make_meta",
@@ -56,8 +56,29 @@ MANIFEST = "manifest.json"
 COMPLETE = "COMPLETE"
 
 
-class CliError(Exception):
-    """A user error the CLI reports on stderr with exit code 2 (no traceback)."""
+class RunFolderError(ValueError):
+    """A run folder that cannot be written as asked: it exists, is not a run folder, is a file,
+    is being written by another command, or cannot be created.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong, naming the folder.
+    reason, path
+        As the attributes.
+
+    Attributes
+    ----------
+    reason : {"exists", "not_run_folder", "file", "parent", "locked", "unwritable"}
+        What is wrong, for a caller that says how to fix it in its own terms.
+    path : Path
+        The run folder.
+    """
+
+    def __init__(self, message: str, reason: str, path: Path) -> None:
+        super().__init__(message)
+        self.reason = reason
+        self.path = path
 
 
 def version() -> str:
@@ -286,38 +307,40 @@ def check_out_dir(out: Path, overwrite: bool) -> None:
         Whether an existing run folder may be replaced.
     """
     if out.exists() and not out.is_dir():
-        raise CliError(f"output folder {out} is a file, not a folder")
+        raise RunFolderError(f"output folder {out} is a file, not a folder", "file", out)
     if out.parent.exists() and not out.parent.is_dir():
-        raise CliError(f"output folder {out}: its parent {out.parent} is not a folder")
+        raise RunFolderError(
+            f"output folder {out}: its parent {out.parent} is not a folder", "parent", out
+        )
     if not out.exists() or not any(out.iterdir()):
         return
     if not overwrite:
-        raise CliError(
-            f"output folder {out} exists and is not empty (use --overwrite to replace it)"
-        )
+        raise RunFolderError(f"output folder {out} exists and is not empty", "exists", out)
     if not (out / MANIFEST).is_file():
-        raise CliError(
-            f"--overwrite: {out} is not a hexapilot run folder (no manifest.json); "
-            "refusing to replace it"
+        raise RunFolderError(
+            f"{out} is not a hexapilot run folder (no manifest.json); refusing to replace it",
+            "not_run_folder",
+            out,
         )
 
 
 def _lock(out: Path) -> int:
-    """Take the lock of run folder ``out`` (a hidden ``.NAME.lock`` beside it); CliError if
+    """Take the lock of run folder ``out`` (a hidden ``.NAME.lock`` beside it); RunFolderError if
     another process holds it. Returns the file descriptor that holds the lock."""
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         fd = os.open(out.parent / f".{out.name}.lock", os.O_RDWR | os.O_CREAT, 0o644)
     except OSError as exc:
-        raise CliError(f"cannot write the output folder {out}: {exc.strerror}") from None
+        raise RunFolderError(
+            f"cannot write the output folder {out}: {exc.strerror}", "unwritable", out
+        ) from None
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError as exc:
         os.close(fd)
         if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
-            raise CliError(
-                f"output folder {out} is being written by another hexapilot command; wait "
-                "for it to finish or choose another --out"
+            raise RunFolderError(
+                f"output folder {out} is being written by another hexapilot command", "locked", out
             ) from None
         raise
     return fd

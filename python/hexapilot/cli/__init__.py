@@ -31,8 +31,8 @@ from hexapilot.cli import (
     simulate,
     tune,
 )
-from hexapilot.cli.options import eprint
-from hexapilot.io import CliError, version
+from hexapilot.cli.options import CliError, eprint
+from hexapilot.io import RunFolderError, version
 from hexapilot.scenario import ScenarioError
 
 __all__ = ["build_parser", "main"]
@@ -78,6 +78,11 @@ def main(argv: list[str] | None = None) -> int:
             raise
         eprint(f"hexapilot {args.command}: error: {exc}")
         return 2
+    except RunFolderError as exc:
+        if debug:
+            raise
+        eprint(f"hexapilot {args.command}: error: {_run_folder_message(exc)}")
+        return 2
     except KeyboardInterrupt:
         eprint(f"hexapilot {args.command}: interrupted")
         return 130
@@ -104,3 +109,14 @@ def main(argv: list[str] | None = None) -> int:
             "(shorter --t-span, smaller population)"
         )
         return 2
+
+
+def _run_folder_message(exc: RunFolderError) -> str:
+    """A refused run folder in the command line's terms: how to fix it with --out, --overwrite."""
+    if exc.reason == "exists":
+        return f"{exc} (use --overwrite to replace it)"
+    if exc.reason == "not_run_folder":
+        return f"--overwrite: {exc}"
+    if exc.reason == "locked":
+        return f"{exc}; wait for it to finish or choose another --out"
+    return str(exc)

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from hexapilot.cli import gains
 from hexapilot.cli.options import (
+    CliError,
     add_gains_options,
     add_out_options,
     add_scenario_options,
     scenario_from_args,
 )
-from hexapilot.io import CliError, RunFolder, make_meta
+from hexapilot.io import RunFolder, make_meta
 from hexapilot.paper import paper_genes
 from hexapilot.studies import runs
 
@@ -33,7 +35,7 @@ def cmd_animate(args) -> int:
         genes = np.array(paper_genes(kind, "path1"))
         origin = f"the paper's {runs.paper_table(kind)}, path 1 (default)"
     else:
-        kind, genes, origin = runs.resolve_genes(sc, args.controller, args.genes, args.gains_file)
+        kind, genes, origin = gains.resolve_genes(sc, args.controller, args.genes, args.gains_file)
     if args.frames < 2 or args.snapshots < 1 or args.fps < 1:
         raise CliError("--frames must be >= 2, --snapshots and --fps >= 1")
     sc, params = runs.with_gains(sc, kind, genes, origin)

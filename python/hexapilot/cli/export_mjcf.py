@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hexapilot.io import CliError, now_iso, version
+from hexapilot.cli.options import CliError
+from hexapilot.io import now_iso, version
 from hexapilot.scenario import load_scenario
 
 __all__ = ["cmd_export_mjcf", "register"]

@@ -7,10 +7,10 @@ import sys
 from pathlib import Path
 
 from hexapilot.genes import CONTROLLERS
-from hexapilot.io import CliError
 from hexapilot.scenario import builtin_scenarios, load_scenario
 
 __all__ = [
+    "CliError",
     "add_gains_options",
     "add_out_options",
     "add_platform_option",
@@ -21,6 +21,11 @@ __all__ = [
     "platform_from_arg",
     "scenario_from_args",
 ]
+
+
+class CliError(Exception):
+    """A user error the command line reports on stderr with exit code 2 (no traceback)."""
+
 
 # --- option helpers ----------------------------------------------------------------------------
 

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import argparse
 
-from hexapilot.cli.options import add_out_options
+from hexapilot.cli.options import CliError, add_out_options
+from hexapilot.paper import TABLE_I
+from hexapilot.studies.reproduce.settings import Settings
 
-__all__ = ["cmd_reproduce", "register"]
+__all__ = ["cmd_reproduce", "register", "settings_from_args"]
 
 
 def cmd_reproduce(args) -> int:
@@ -19,7 +21,7 @@ def cmd_reproduce(args) -> int:
     """
     from hexapilot.studies import reproduce
 
-    return reproduce.run(args)
+    return reproduce.run(settings_from_args(args), args.out, overwrite=args.overwrite)
 
 
 def register(sub) -> None:
@@ -53,3 +55,43 @@ def register(sub) -> None:
     p.add_argument("--landscape-grid", type=int, help=argparse.SUPPRESS)
     p.add_argument("--gif-frames", type=int, help=argparse.SUPPRESS)
     p.set_defaults(func=cmd_reproduce)
+
+
+def settings_from_args(args) -> Settings:
+    """The settings of ``hexapilot reproduce`` from its options, checked (CliError).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of ``hexapilot reproduce``.
+    """
+    quick = bool(args.quick)
+    s = Settings(
+        quick=quick,
+        seed=int(args.seed),
+        population=args.population
+        if args.population is not None
+        else (20 if quick else TABLE_I["population"]),
+        generations=args.generations
+        if args.generations is not None
+        else (5 if quick else TABLE_I["generations"]),
+        t_span=args.t_span,
+        landscape_grid=args.landscape_grid
+        if args.landscape_grid is not None
+        else (11 if quick else 21),
+        gif_frames=args.gif_frames if args.gif_frames is not None else (24 if quick else 60),
+        threads=args.threads,
+        progress=not args.no_progress,
+    )
+    if s.population < 2 or s.generations < 0:
+        raise CliError(
+            f"--population must be >= 2 and --generations >= 0, got "
+            f"{s.population} and {s.generations}"
+        )
+    if s.threads is not None and s.threads < 1:
+        raise CliError(f"--threads must be >= 1, got {s.threads}")
+    if s.landscape_grid < 2 or s.gif_frames < 2:
+        raise CliError("--landscape-grid and --gif-frames must be >= 2")
+    if s.t_span is not None and s.t_span <= 0.2:
+        raise CliError("--t-span must be longer than the pilot's 0.2 s delay")
+    return s

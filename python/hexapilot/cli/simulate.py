@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from hexapilot.cli import gains
 from hexapilot.cli.options import (
     add_gains_options,
     add_out_options,
@@ -28,7 +29,7 @@ def cmd_simulate(args) -> int:
     from hexapilot import plots
 
     sc = scenario_from_args(args)
-    kind, genes, origin = runs.resolve_genes(sc, args.controller, args.genes, args.gains_file)
+    kind, genes, origin = gains.resolve_genes(sc, args.controller, args.genes, args.gains_file)
     sc, params = runs.with_gains(sc, kind, genes, origin)
     params.update(hold=sc.hold, pilot=sc.raw["pilot"], plant=sc.raw["plant"], model=sc.raw["model"])
     meta = make_meta("simulate", sc.tuning.seed, params)

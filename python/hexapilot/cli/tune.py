@@ -5,9 +5,17 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from hexapilot.cli.options import add_scenario_options, eprint, floats, pair, scenario_from_args
+from hexapilot.cli import gains
+from hexapilot.cli.options import (
+    CliError,
+    add_scenario_options,
+    eprint,
+    floats,
+    pair,
+    scenario_from_args,
+)
 from hexapilot.genes import CONTROLLERS
-from hexapilot.io import CliError, read_json
+from hexapilot.io import read_json
 from hexapilot.scenario import load_scenario
 from hexapilot.studies import cueing_tune, runs
 from hexapilot.studies import tune as tune_study
@@ -182,7 +190,7 @@ def _print_tuning(result, best: dict, res, problem, out: Path) -> None:
         f"best cost {result.best_cost:.6g} after {result.evaluations} evaluations "
         f"({result.wall_time:.1f} s, {result.evals_per_second:.0f} evaluations/s)"
     )
-    print("best genes: " + runs.format_genes(result.best_genes))
+    print("best genes: " + gains.format_genes(result.best_genes))
     if problem.pilot is not None:
         dm = best["delay_margin"]["delay_margin_s"]
         print("delay margin per axis with the pilot (s): " + ", ".join(f"{x:.4g}" for x in dm))

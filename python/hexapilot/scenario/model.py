@@ -162,7 +162,9 @@ class Scenario:
         g = self.genes if genes is None else np.asarray(genes, float)
         if g is None:
             raise ScenarioError(
-                "controller.genes", "no gains given (use --genes or --gains-file)", self.source
+                "controller.genes",
+                "no gains given (set controller.genes or pass genes)",
+                self.source,
             )
         return controller_from_genes(kind, self.make_model(), g)
 

@@ -92,7 +92,7 @@ def platform_name(platform, given: str | None) -> str:
     ----------
     platform : Platform
     given : str or None
-        The ``--platform`` value.
+        The platform as the user named it (a preset or a TOML file), or None.
     """
     return platform_preset(platform) or f"from {given}"
 

@@ -1,14 +1,13 @@
 """A scenario's run: its gains, its simulation, and its results in user units.
 
-Where the gains of a run come from (:func:`resolve_genes`: ``--genes``, ``paper``, a gains
-file, the scenario's), running a scenario (:func:`run_scenario`), the metrics in user units
-(degrees, :func:`result_metrics`), the time series as CSV and npz (:func:`write_series`) and
-the work-energy balance of Fig. 3 (:func:`work_energy`).
+Running a scenario (:func:`run_scenario`), the metrics in user units (degrees,
+:func:`result_metrics`), the time series as CSV and npz (:func:`write_series`), the work-energy
+balance of Fig. 3 (:func:`work_energy`), the genes of a best.json (:func:`genes_from_best`) and a
+run's records (:func:`run_and_record`: config.toml, metrics.json, series).
 """
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Mapping
@@ -19,20 +18,16 @@ import numpy as np
 
 from hexapilot.analysis import delay_margin, linearized_gains
 from hexapilot.genes import CONTROLLERS, gene_names
-from hexapilot.io import CliError, read_json, write_atomic, write_csv, write_json, write_npz
-from hexapilot.paper import PATHS, paper_genes
-from hexapilot.scenario import AXIS_NAMES_DEG, Scenario, parse_genes
+from hexapilot.io import write_atomic, write_csv, write_json, write_npz
+from hexapilot.scenario import AXIS_NAMES_DEG, Scenario
 from hexapilot.simulation import SERIES, simulate
 
 __all__ = [
     "SERIES_COLUMNS",
     "delay_margin_of",
-    "format_genes",
     "format_metrics",
     "genes_from_best",
-    "load_gains_file",
     "paper_table",
-    "resolve_genes",
     "result_metrics",
     "run_and_record",
     "run_scenario",
@@ -54,105 +49,8 @@ def paper_table(controller: str) -> str:
     return {"ctc": "Table III", "nct": "Table IV"}[controller]
 
 
-def format_genes(genes) -> str:
-    """Genes as a comma-separated list (6 significant digits), as ``--genes`` takes them.
-
-    Parameters
-    ----------
-    genes : array_like (G,)
-        The genes.
-    """
-    return ",".join(f"{x:.6g}" for x in np.asarray(genes, float))
-
-
-def load_gains_file(path: str | Path, controller: str | None) -> tuple[str, np.ndarray]:
-    """(controller, genes) from a best.json / gains JSON: {"controller": ..., "genes": [...]}.
-
-    Parameters
-    ----------
-    path : path
-        The JSON file: ``genes`` a list, or a map of every gene name to its value (tune's
-        best.json); ``controller`` optional (else from the number of genes).
-    controller : {"ctc", "nct"}, optional
-        The controller asked for on the command line (must match the file's).
-
-    Raises
-    ------
-    CliError
-        An unreadable file, invalid JSON, no genes, a map missing genes (named), a
-        controller mismatch.
-    """
-    path = Path(path)
-    try:
-        d = read_json(path)
-    except OSError as exc:
-        raise CliError(f"--gains-file: cannot read {path}: {exc.strerror}") from None
-    except json.JSONDecodeError as exc:
-        raise CliError(f"--gains-file: {path} is not valid JSON: {exc}") from None
-    genes = genes_from_best(d, str(path)) if isinstance(d, dict) else None
-    if genes is None:
-        raise CliError(f"--gains-file: {path} has no 'genes' (a list, or a map of gene names)")
-    kind = d.get("controller")
-    if kind is None:
-        by_length = [k for k in CONTROLLERS if len(gene_names(k)) == len(genes)]
-        kind = by_length[0] if len(by_length) == 1 else None  # 18 genes: two controllers
-    if controller is not None and kind is not None and controller != kind:
-        raise CliError(f"--gains-file: {path} holds {kind} gains, but --controller is {controller}")
-    kind = kind or controller
-    if kind not in CONTROLLERS:
-        raise CliError(f"--gains-file: {path}: unknown controller {kind!r}")
-    return kind, parse_genes(genes, kind, field="genes", source=str(path))
-
-
-def resolve_genes(
-    sc: Scenario, controller: str | None, genes: str | None, gains_file: str | None
-) -> tuple[str, np.ndarray, str]:
-    """The controller and genes of a run, and where they came from.
-
-    Parameters
-    ----------
-    sc : Scenario
-        The scenario (its controller and genes are the default).
-    controller : {"ctc", "nct"}, optional
-        The controller asked for.
-    genes : str, optional
-        A comma-separated list, or ``paper`` (the paper's Table III/IV gains of the
-        scenario's path; for other scenarios, those of path 1).
-    gains_file : str, optional
-        A best.json or gains JSON (:func:`load_gains_file`).
-
-    Returns
-    -------
-    (str, ndarray (G,), str)
-        Controller, genes, and where they came from (for the records).
-    """
-    if genes is not None and gains_file is not None:
-        raise CliError("give either --genes or --gains-file, not both")
-    if gains_file is not None:
-        kind, g = load_gains_file(gains_file, controller)
-        return kind, g, f"gains file {gains_file}"
-    kind = controller or sc.controller
-    if genes is not None:
-        if genes.strip().lower() == "paper":
-            path = sc.trajectory if sc.trajectory in PATHS else "path1"
-            return (
-                kind,
-                np.array(paper_genes(kind, path)),
-                f"the paper's {paper_table(kind)}, {path}",
-            )
-        return kind, parse_genes(genes, kind, field="--genes"), "--genes"
-    if sc.genes is not None and kind == sc.controller:
-        return kind, sc.genes, f"scenario {sc.source} (controller.genes)"
-    raise CliError(
-        "no gains: give --genes (comma-separated, or 'paper' for the paper's "
-        "Tables III/IV) or --gains-file best.json"
-    )
-
-
 # ---------------------------------------------------------------------------------------------
 # Simulation
-
-
 def run_scenario(
     sc: Scenario,
     controller: str,
@@ -346,7 +244,7 @@ def genes_from_best(d: Mapping, source: str = "") -> list[float] | None:
 
     Raises
     ------
-    CliError
+    ValueError
         A map of genes missing some (naming them), or values that are not numbers.
     """
     if "gene_vector" in d:
@@ -355,11 +253,11 @@ def genes_from_best(d: Mapping, source: str = "") -> list[float] | None:
     if isinstance(g, Mapping):
         kind = d.get("controller") or ("nct" if len(g) == len(gene_names("nct")) else "ctc")
         if kind not in CONTROLLERS:
-            raise CliError(f"--gains-file: {source}: unknown controller {kind!r}")
+            raise ValueError(f"{source}: unknown controller {kind!r}")
         missing = [n for n in gene_names(kind) if n not in g]
         if missing:
-            raise CliError(
-                f"--gains-file: {source}: the {kind} genes {', '.join(missing)} are "
+            raise ValueError(
+                f"{source}: the {kind} genes {', '.join(missing)} are "
                 f"missing (a {kind} gains file names all of {', '.join(gene_names(kind))})"
             )
         return _numbers([g[n] for n in gene_names(kind)], "genes", source)
@@ -372,9 +270,7 @@ def _numbers(values, field: str, source: str) -> list[float]:
     try:
         return [float(x) for x in values]
     except (TypeError, ValueError):
-        raise CliError(
-            f"--gains-file: {source}: '{field}' must hold numbers, got {values!r}"
-        ) from None
+        raise ValueError(f"{source}: '{field}' must hold numbers, got {values!r}") from None
 
 
 # --- a run's records ---------------------------------------------------------------------------

@@ -24,34 +24,34 @@ the tuning runs already finished there (and resumes a GA from its checkpoint).
 
 from __future__ import annotations
 
-import random
-
-import numpy as np
-
 from hexapilot.io import RunFolder, make_meta, write_json, write_markdown
 from hexapilot.paper import TABLE_I
 from hexapilot.studies.reproduce.compute import compute, summarize
 from hexapilot.studies.reproduce.render import write_files
 from hexapilot.studies.reproduce.report import headline, report_markdown
-from hexapilot.studies.reproduce.settings import Log, Settings, settings_from_args
+from hexapilot.studies.reproduce.settings import Log, Settings
+from hexapilot.studies.tune import seed_everything
 
-__all__ = ["Settings", "run", "settings_from_args"]
+__all__ = ["Settings", "run"]
 
 
-def run(args) -> int:
-    """``hexapilot reproduce``: tune, simulate, write the run folder and REPORT.md.
+def run(st: Settings, out, overwrite: bool = False) -> int:
+    """The paper's Section 5 end to end: tune, simulate, write the run folder and REPORT.md.
 
     Parameters
     ----------
-    args : argparse.Namespace
-        The parsed options of ``hexapilot reproduce``.
+    st : Settings
+        The settings (checked by the caller).
+    out : path
+        The run folder.
+    overwrite : bool
+        Replace an existing run folder (only once the new run is complete).
 
     Returns
     -------
     int
         The exit code (0).
     """
-    st = settings_from_args(args)
     log = Log()
     table_i = {
         "selection": f"tournament (size {TABLE_I['tournament_size']})",
@@ -61,9 +61,8 @@ def run(args) -> int:
         "generations": st.generations,
     }
     meta = make_meta("reproduce", st.seed, st.as_dict(), table_I=table_i)
-    random.seed(st.seed)
-    np.random.seed(st.seed % 2**32)
-    with RunFolder(args.out, meta, overwrite=args.overwrite, keep_partial=True) as folder:
+    seed_everything(st.seed)
+    with RunFolder(out, meta, overwrite=overwrite, keep_partial=True) as folder:
         log(f"reproduce ({'quick' if st.quick else 'full Table I'} settings) into {folder.tmp}")
         comp = compute(folder, st, log)
         summary = summarize(comp)
