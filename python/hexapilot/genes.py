@@ -66,6 +66,7 @@ be 27 % and 0 %.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping, Sequence
 
@@ -81,18 +82,22 @@ __all__ = [
     "BASE_CONTROLLERS",
     "CONTROLLERS",
     "CONTROLLER_BOUNDS",
+    "CUEING_BOUNDS",
     "DEFAULT_BOUNDS",
     "GENE_KINDS",
     "PILOT_BOUNDS",
     "STABILITY_INTERVALS",
     "GeneBounds",
+    "check_bounds",
     "check_controller",
+    "cueing_bounds",
     "default_bounds",
     "gene_bounds",
     "gene_interval",
     "gene_kind",
     "gene_names",
     "interval_text",
+    "washout_field",
 ]
 
 BASE_CONTROLLERS = ("ctc", "nct")
@@ -312,54 +317,93 @@ def check_gene_bounds(name: str, lo: float, hi: float) -> None:
         raise ValueError(f"gene {name!r}: lower bound must be in {interval_text(name)}, got {lo}")
 
 
+def check_bounds(name: str, lo: float, hi: float) -> None:
+    """Raise ValueError naming ``name`` if [lo, hi] is not an admissible search box for it.
+
+    Parameters
+    ----------
+    name : str
+        A controller gene or gene kind (:func:`check_gene_bounds`) or a washout parameter
+        (``ClassicalWashout.parameter_names``: its documented range, ``ClassicalWashout.bounds``).
+    lo, hi : float
+        Lower and upper search bound (unit of the gene).
+    """
+    validity = _washout_validity()
+    if name not in validity:
+        if gene_kind(name) not in DEFAULT_BOUNDS:
+            raise ValueError(
+                f"gene {name!r}: not a washout parameter "
+                f"({', '.join(_core.ClassicalWashout.parameter_names)}) nor a controller gene"
+            )
+        check_gene_bounds(name, lo, hi)
+        return
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ValueError(f"gene {name!r}: bounds must be finite, got [{lo}, {hi}]")
+    if lo > hi:
+        raise ValueError(f"gene {name!r}: lower bound {lo:g} > upper bound {hi:g}")
+    vlo, vhi, open_lo = validity[name]
+    bad_lo = lo <= vlo if open_lo else lo < vlo
+    if bad_lo or hi > vhi or (hi == vhi and name == "tilt_limit"):
+        left = "(" if open_lo else "["
+        right = ")" if name == "tilt_limit" or math.isinf(vhi) else "]"
+        raise ValueError(
+            f"gene {name!r}: bounds [{lo:g}, {hi:g}] leave its documented range "
+            f"{left}{vlo:g}, {vhi:g}{right} (ClassicalWashout.bounds)"
+        )
+
+
 @dataclasses.dataclass(frozen=True)
 class GeneBounds:
-    """Lower and upper bounds of every gene of one controller.
+    """Lower and upper search bounds of a gene vector: a controller's genes, washout parameters
+    (motion cueing), or washout parameters then a controller's genes.
 
-    Build one with :func:`gene_bounds`. Construction validates: every bound finite, lower <=
-    upper, gains and thresholds > 0, augmentation genes >= 0, alpha1 within [0.5, 1] and
-    alpha2 within [1, 1.5];
-    a violation raises ValueError naming the gene. lower == upper fixes a gene.
+    Build one with :func:`gene_bounds` (a controller) or :func:`cueing_bounds` (washout
+    parameters). Construction validates every gene (:func:`check_bounds`): bounds finite,
+    lower <= upper, gains and thresholds > 0, augmentation genes >= 0, alpha1 within [0.5, 1]
+    and alpha2 within [1, 1.5], a washout parameter within its documented range; a violation
+    raises ValueError naming the gene. lower == upper fixes a gene.
 
     Attributes
     ----------
-    controller : str
-        A name of :data:`CONTROLLERS`.
+    names : tuple of str
+        Gene names, in gene order (:func:`gene_names`, ``ClassicalWashout.parameter_names``).
     lower, upper : ndarray, shape (G,)
-        In gene order (:func:`gene_names`); units per gene in the module docstring.
+        In gene order; units per gene in the module docstring and docs/cueing.md.
     """
 
-    controller: str
+    names: tuple[str, ...]
     lower: np.ndarray
     upper: np.ndarray
 
     def __post_init__(self) -> None:
-        controller = check_controller(self.controller)
-        object.__setattr__(self, "controller", controller)
-        names = gene_names(controller)
+        if isinstance(self.names, str):
+            raise ValueError(f"names: expected a sequence of gene names, got {self.names!r}")
+        names = tuple(str(n) for n in self.names)
         lower = np.array(self.lower, dtype=float).reshape(-1)
         upper = np.array(self.upper, dtype=float).reshape(-1)
         if lower.shape != (len(names),) or upper.shape != (len(names),):
             raise ValueError(
-                f"bounds: {controller} has {len(names)} genes, got lower {lower.shape} and "
-                f"upper {upper.shape}"
+                f"bounds: {len(names)} genes, got lower {lower.shape} and upper {upper.shape}"
             )
+        if len(set(names)) != len(names):
+            raise ValueError(f"genes: a gene is named twice in {list(names)}")
         for name, lo, hi in zip(names, lower, upper):
-            check_gene_bounds(name, lo, hi)
+            check_bounds(name, lo, hi)
         lower.setflags(write=False)
         upper.setflags(write=False)
+        object.__setattr__(self, "names", names)
         object.__setattr__(self, "lower", lower)
         object.__setattr__(self, "upper", upper)
 
     @property
-    def names(self) -> tuple[str, ...]:
-        """Gene names, in gene order."""
-        return gene_names(self.controller)
+    def controller(self) -> str | None:
+        """The controller whose genes these are (:data:`CONTROLLERS`), or None (washout genes)."""
+        return next((c for c in CONTROLLERS if gene_names(c) == self.names), None)
 
     @property
     def size(self) -> int:
         """Number of genes G."""
-        return len(self.lower)
+        return len(self.names)
 
     def contains(self, genes: np.ndarray) -> np.ndarray:
         """Whether each row of ``genes`` (N, G) lies within the bounds: bool (N,).
@@ -372,26 +416,50 @@ class GeneBounds:
         genes = np.atleast_2d(np.asarray(genes, dtype=float))
         return np.all((genes >= self.lower) & (genes <= self.upper), axis=1)
 
+    def check(self, genes: np.ndarray) -> np.ndarray:
+        """``genes`` as an (N, G) array, or ValueError naming the first gene outside its bounds.
+
+        Parameters
+        ----------
+        genes : array, shape (N, G)
+            Gene vectors in gene order.
+        """
+        genes = np.ascontiguousarray(genes, dtype=float)
+        if genes.ndim != 2 or genes.shape[1] != self.size:
+            raise ValueError(f"genes: expected shape (N, {self.size}), got {genes.shape}")
+        bad = np.argwhere(~((genes >= self.lower) & (genes <= self.upper)))
+        if bad.size:
+            i, j = bad[0]
+            raise ValueError(
+                f"genes[{i}]: gene {self.names[j]} = {genes[i, j]!r} is outside its bounds "
+                f"[{self.lower[j]:g}, {self.upper[j]:g}]"
+            )
+        return genes
+
     def to_dict(self) -> dict[str, list[float]]:
         """``{gene name: [lower, upper]}``, in gene order (JSON-serialisable)."""
         return {n: [float(lo), float(hi)] for n, lo, hi in zip(self.names, self.lower, self.upper)}
 
     @classmethod
-    def from_dict(cls, controller: str, bounds: Mapping[str, Sequence[float]]) -> GeneBounds:
-        """Inverse of :meth:`to_dict`: every gene must be present.
+    def from_dict(
+        cls, bounds: Mapping[str, Sequence[float]], names: Sequence[str] | None = None
+    ) -> GeneBounds:
+        """Inverse of :meth:`to_dict`.
 
         Parameters
         ----------
-        controller : str
-            A name of :data:`CONTROLLERS`.
         bounds : mapping gene name -> (lower, upper)
             As :meth:`to_dict` returns.
+        names : sequence of str, optional
+            The genes expected, in gene order (e.g. ``gene_names("ctc")``): each must be
+            present, no other; default the mapping's genes in its order.
         """
-        names = gene_names(controller)
+        names = list(bounds) if names is None else list(names)
         missing = [n for n in names if n not in bounds]
-        if missing:
-            raise ValueError(f"bounds: missing genes {missing}")
-        return cls(controller, [bounds[n][0] for n in names], [bounds[n][1] for n in names])
+        extra = [n for n in bounds if n not in names]
+        if missing or extra:
+            raise ValueError(f"bounds: missing genes {missing}, unknown genes {extra}")
+        return cls(tuple(names), [bounds[n][0] for n in names], [bounds[n][1] for n in names])
 
 
 def gene_bounds(
@@ -427,21 +495,22 @@ def gene_bounds(
     controller = check_controller(controller)
     names = gene_names(controller)
     if isinstance(overrides, GeneBounds):
-        if overrides.controller != controller:
+        if overrides.names != names:
             raise ValueError(
-                f"bounds: given for controller {overrides.controller!r}, needed {controller!r}"
+                f"bounds: given for the genes {list(overrides.names)}, needed {controller!r}'s "
+                f"{list(names)}"
             )
         return overrides
     table = default_bounds(controller, pilot_aware)
     lower = np.array([table[gene_kind(n)][0] for n in names])
     upper = np.array([table[gene_kind(n)][1] for n in names])
     if overrides is None:
-        return GeneBounds(controller, lower, upper)
+        return GeneBounds(names, lower, upper)
     if not isinstance(overrides, Mapping):
         arr = np.asarray(overrides, dtype=float)
         if arr.shape != (len(names), 2):
             raise ValueError(f"bounds: expected shape ({len(names)}, 2), got {arr.shape}")
-        return GeneBounds(controller, arr[:, 0], arr[:, 1])
+        return GeneBounds(names, arr[:, 0], arr[:, 1])
     groups = {gene_kind(n) for n in names if gene_kind(n) != n}
     unknown = [k for k in overrides if k not in groups and k not in names]
     if unknown:
@@ -458,4 +527,120 @@ def gene_bounds(
         for i, n in enumerate(names):
             if n == key or gene_kind(n) == key:
                 lower[i], upper[i] = lo, hi
-    return GeneBounds(controller, lower, upper)
+    return GeneBounds(names, lower, upper)
+
+
+# --------------------------------------------------------------------------------------------
+# The washout's parameters as genes (motion cueing, docs/cueing.md "Tuning the cueing")
+# --------------------------------------------------------------------------------------------
+
+CUEING_BOUNDS: dict[str, tuple[float, float]] = {
+    "force_scale": (0.1, 1.0),  # -
+    "force_limit": (0.5, 5.0),  # m/s^2
+    "hp_frequency": (0.5, 10.0),  # rad/s
+    "hp_damping": (0.5, 2.0),  # -
+    "hp_break": (0.1, 5.0),  # rad/s
+    "tilt_frequency": (0.5, 10.0),  # rad/s
+    "tilt_damping": (0.5, 2.0),  # -
+    "tilt_limit": (math.radians(1.0), math.radians(20.0)),  # rad
+    "tilt_rate_limit": (math.radians(0.5), math.radians(6.0)),  # rad/s
+    "tilt_servo_time": (0.02, 0.5),  # s (>= dt is checked against the problem's step)
+    "rate_scale": (0.1, 1.0),  # -
+    "rate_limit": (0.1, 1.0),  # rad/s
+    "rot_frequency": (0.2, 5.0),  # rad/s
+    "rot_damping": (0.5, 2.0),  # -
+}
+"""Default search bounds per field of ClassicalWashout (lower, upper), in its units: around the
+defaults and the published starting values of docs/cueing.md (scales 0.3-0.7, high-pass
+frequencies 2.5-5 rad/s, damping 0.7-1, break frequencies 0.2-2 rad/s), wide enough for a small
+and a large platform, and inside the validity bounds. The controller's genes, when tuned, take
+:data:`hexapilot.genes.DEFAULT_BOUNDS`."""
+
+_AXIS_SUFFIXES = ("_x", "_y", "_z", "_roll", "_pitch", "_yaw")
+
+
+def washout_field(name: str) -> str:
+    """The field of a washout parameter: ``"hp_frequency_z"`` -> ``"hp_frequency"``.
+
+    Parameters
+    ----------
+    name : str
+        A name of ``ClassicalWashout.parameter_names`` (a field name is returned as is).
+    """
+    for s in _AXIS_SUFFIXES:
+        if name.endswith(s) and name[: -len(s)] in CUEING_BOUNDS:
+            return name[: -len(s)]
+    return name
+
+
+@functools.lru_cache(maxsize=1)
+def _washout_validity() -> dict[str, tuple[float, float, bool]]:
+    """Per washout parameter: (lower, upper, lower_is_open) from ClassicalWashout.bounds."""
+    out = {}
+    for n, (lo, hi) in zip(_core.ClassicalWashout.parameter_names, _core.ClassicalWashout.bounds):
+        out[n] = (float(lo), float(hi), not washout_field(n).endswith("_scale"))
+    return out
+
+
+def cueing_bounds(
+    genes: Sequence[str] | None = None,
+    overrides: Mapping[str, Sequence[float]] | None = None,
+    controller: str | None = None,
+) -> GeneBounds:
+    """The search bounds of a cueing problem: :data:`CUEING_BOUNDS` overlaid with overrides.
+
+    Parameters
+    ----------
+    genes : sequence of str, optional
+        Washout parameters to tune (names of ``ClassicalWashout.parameter_names``, or field names
+        such as ``"hp_frequency"`` for all its axes); default all 32.
+    overrides : mapping, optional
+        ``{name: (lower, upper)}``: a parameter, a field (all its axes), a controller gene
+        (``"kp3"``) or gene kind (``"kv"``); fields and kinds apply first.
+    controller : {"ctc", "nct"}, optional
+        Append this controller's genes (tuned with the washout), with
+        :data:`hexapilot.genes.DEFAULT_BOUNDS`.
+
+    Raises
+    ------
+    ValueError
+        An unknown name, or bounds outside a gene's documented range (naming the gene).
+    """
+    all_names = tuple(_core.ClassicalWashout.parameter_names)
+    if genes is None:
+        names = list(all_names)
+    else:
+        if isinstance(genes, str):
+            genes = [genes]
+        names = []
+        for g in genes:
+            expanded = [n for n in all_names if n == g or washout_field(n) == g]
+            if not expanded:
+                raise ValueError(
+                    f"genes: {g!r} is not a washout parameter; parameters are {', '.join(all_names)}"
+                )
+            names += [n for n in expanded if n not in names]
+    lower = [CUEING_BOUNDS[washout_field(n)][0] for n in names]
+    upper = [CUEING_BOUNDS[washout_field(n)][1] for n in names]
+    if controller is not None:
+        cnames = gene_names(check_controller(controller))
+        names += list(cnames)
+        lower += [DEFAULT_BOUNDS[gene_kind(n)][0] for n in cnames]
+        upper += [DEFAULT_BOUNDS[gene_kind(n)][1] for n in cnames]
+    overrides = dict(overrides or {})
+    groups = {washout_field(n) for n in names} | {gene_kind(n) for n in names}
+    unknown = [k for k in overrides if k not in names and k not in groups]
+    if unknown:
+        raise ValueError(f"bounds: unknown gene(s) {unknown}; genes are {names}")
+    ordered = [k for k in overrides if k not in names] + [k for k in overrides if k in names]
+    for key in ordered:
+        try:
+            lo, hi = (float(v) for v in overrides[key])
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"gene {key!r}: bounds must be a pair (lower, upper), got {overrides[key]!r}"
+            ) from None
+        for i, n in enumerate(names):
+            if n == key or washout_field(n) == key or gene_kind(n) == key:
+                lower[i], upper[i] = lo, hi
+    return GeneBounds(tuple(names), lower, upper)

@@ -109,25 +109,93 @@ def test_every_argument_is_documented(name, obj):
     assert not undocumented, f"{name}: undocumented {undocumented}"
 
 
-def test_readme_layout_names_every_file():
-    """Every tracked file is named in the README's layout table."""
-    import shutil
+def _layout_rows(readme: str) -> list[tuple[str, str]]:
+    """(path cell, what cell) of every row of the README's layout table."""
+    table = readme.split("## Layout", 1)[1].split("\n## ", 1)[0]
+    rows = []
+    for line in table.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if line.startswith("|") and len(cells) == 2 and cells[0] not in ("path", "---"):
+            rows.append((cells[0], cells[1]))
+    return rows
+
+
+def _ticks(text: str) -> list[str]:
+    return re.findall(r"`([^`]+)`", text)
+
+
+def _covers(files: list[str], rows: list[tuple[str, str]]) -> dict[str, list[str]]:
+    """For every tracked file, the places that name it: 'row N' when the row's path cell names
+    it (a path, a name beside a path, a glob), 'row N token' for each `token` of the folder
+    row that holds it most closely (its name, or its topic: `params` names .hpp and .cpp)."""
+    import fnmatch
+
+    explicit: dict[str, list[str]] = {f: [] for f in files}
+    folders: list[tuple[str, int]] = []
+    for n, (paths, _) in enumerate(rows):
+        base = ""
+        for item in _ticks(paths):
+            path = item if "/" in item or not base else base + item
+            if path.endswith("/"):
+                folders.append((path, n))
+                base = path
+                continue
+            base = path.rsplit("/", 1)[0] + "/" if "/" in path else ""
+            for f in files:
+                if f == path or fnmatch.fnmatchcase(f, path):
+                    explicit[f].append(f"row {n}")
+    out = {}
+    for f in files:
+        holders = [(d, n) for d, n in folders if f.startswith(d)]
+        names = list(explicit[f])
+        if holders:
+            n = max(holders, key=lambda h: len(h[0]))[1]
+            tokens = _ticks(rows[n][1])
+            name, stem = Path(f).name, Path(f).stem
+            hits = [t for t in tokens if t == name] or [t for t in tokens if t == stem]
+            names += [f"row {n} {t}" for t in hits]
+        out[f] = names
+    return out
+
+
+def test_readme_layout_names_every_file_exactly_once():
+    """The README's layout table names every tracked file exactly once (by its path, or by its
+    name in the row of its folder), names no file that is not there, and has no row twice."""
     import subprocess
 
     root = Path(__file__).resolve().parents[2]
-    if shutil.which("git") is None or not (root / ".git").exists():
-        pytest.skip("not a git checkout")
     files = subprocess.run(
         ["git", "ls-files"], cwd=root, capture_output=True, text=True, check=True
     ).stdout.split()
-    readme = (root / "README.md").read_text()
-    table = readme.split("## Layout", 1)[1].split("\n## ", 1)[0]
+    rows = _layout_rows((root / "README.md").read_text())
+    assert len(rows) > 10
+    firsts = [paths for paths, _ in rows]
+    assert len(set(firsts)) == len(firsts), "a layout row appears twice"
+    named = _covers(files, rows)
+    wrong = {f: where for f, where in named.items() if len(where) != 1}
+    assert not wrong, f"README's layout table names these files other than once: {wrong}"
+    # A file name in a folder's row that the folder does not hold is a stale row.
+    suffixes = (".py", ".cpp", ".hpp", ".md", ".toml", ".sh", ".pyi")
+    for paths, what in rows:
+        folder = [t for t in _ticks(paths) if t.endswith("/")]
+        for token in _ticks(what) if folder else []:
+            if token.endswith(suffixes) and "/" not in token:
+                held = any(f.startswith(d) and Path(f).name == token for d in folder for f in files)
+                assert held, f"README's row {paths} names {token}, which is not there"
 
-    def named(f: str) -> bool:  # by its name, or by its topic (`params`: .hpp and .cpp)
-        return Path(f).name in table or f"`{Path(f).stem}`" in table
 
-    missing = [f for f in files if not named(f)]
-    assert not missing, f"README's layout table does not name {missing}"
+def test_the_layout_check_catches_a_duplicate_and_a_missing_name():
+    """The check above fails on a file named twice, on one not named, and on a row twice."""
+    rows = [
+        ("`pkg/`", "`a.py` (one), `b.py`, `a.py` again"),
+        ("`pkg/sub/`", "`c.py`"),
+        ("`top.txt`", "the top file"),
+    ]
+    named = _covers(["pkg/a.py", "pkg/b.py", "pkg/sub/c.py", "pkg/d.py", "top.txt"], rows)
+    assert named["pkg/a.py"] == ["row 0 a.py", "row 0 a.py"]  # twice: refused
+    assert named["pkg/d.py"] == []  # not named: refused
+    assert named["pkg/sub/c.py"] == ["row 1 c.py"] and named["top.txt"] == ["row 2"]
+    assert len(_layout_rows("## Layout\n\n| path | what |\n| --- | --- |\n| `x` | y |\n")) == 1
 
 
 def test_quick_start_works_under_pep_668():

@@ -3,6 +3,7 @@ cueing scenarios and the report's verdicts. Short synthetic manoeuvres, small po
 
 import json
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -10,9 +11,10 @@ import pytest
 from hexapilot import cueing as cu
 from hexapilot import scenario, tuning
 from hexapilot.cli import main
+from hexapilot.genes import cueing_bounds
 from hexapilot.scenario import ScenarioError
 from hexapilot.studies.cueing_tune import compare_cueing, render_cueing_report, verdict
-from hexapilot.tuning.cueing import CueingProblem, cueing_bounds
+from hexapilot.tuning.cueing import CueingProblem
 
 DT = 2e-3
 GENES = ["hp_frequency_x", "hp_break_x", "force_scale_x", "tilt_frequency", "rot_frequency_roll"]
@@ -244,7 +246,8 @@ def test_spec_crosses_process_boundaries():
     )
     costs = pr.evaluate(genes)
     assert np.isfinite(costs[0])
-    assert np.array_equal(_evaluate_chunk(spec, genes), costs)
+    kind = pickle.loads(pickle.dumps(CueingProblem))  # the class travels by reference
+    assert np.array_equal(_evaluate_chunk(kind, spec, genes), costs)
     assert CueingProblem.from_spec(spec).describe() == pr.describe()
 
 

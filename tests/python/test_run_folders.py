@@ -147,7 +147,7 @@ def test_checkpoint_checks_name_what_is_wrong(finished_run):
     from hexapilot.tuning import checkpoint as ck
 
     data = tuning.load_checkpoint(finished_run)
-    bounds = tuning.GeneBounds.from_dict("ctc", data["config"]["bounds"])
+    bounds = tuning.GeneBounds.from_dict(data["config"]["bounds"], tuning.gene_names("ctc"))
     ck.validate_checkpoint(data, 4, 10, bounds, finished_run)  # the real one passes
     cases = [
         (_hof_cost_minus_one, "best cost differs from the logbook"),

@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 
-from hexapilot.cueing.head import DEFAULT_HEAD
 from hexapilot.genes import (
     DEFAULT_BOUNDS,
     admissible,
@@ -20,7 +19,7 @@ from hexapilot.genes import (
     gene_names,
     interval_text,
 )
-from hexapilot.tuning.ga import GASettings
+from hexapilot.tuning.settings import GASettings
 
 #: Built-in desired motions (docs/mechanism.md, "Scenarios"), with their default t_span in s.
 BUILTIN_TRAJECTORIES = {"path1": 4.0, "path2": 4.0, "path3": 4.0, "step": 2.0, "twist": 4.0}
@@ -198,6 +197,14 @@ class TuningConfig(GASettings):
     bounds: dict[str, tuple[float, float]] = field(default_factory=lambda: dict(DEFAULT_BOUNDS))
 
 
+def _default_head() -> tuple[float, float, float]:
+    """The cueing chain's default head point (loaded with the cueing domain only when a [cueing]
+    table is read: a plain scenario does not load scipy.signal)."""
+    from hexapilot.cueing.head import DEFAULT_HEAD
+
+    return DEFAULT_HEAD
+
+
 @dataclass
 class CueingConfig:
     """The [cueing] table of a cueing scenario: what ``hexapilot tune`` tunes the washout on
@@ -231,7 +238,7 @@ class CueingConfig:
     genes: list[str] | None = None
     tune_controller: bool = False
     aggregate: str = "mean"
-    head: list[float] = field(default_factory=lambda: list(DEFAULT_HEAD))
+    head: list[float] = field(default_factory=lambda: list(_default_head()))
     bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
 
 

@@ -5,107 +5,122 @@ real-coded genetic algorithm whose fitness is the acceleration-error cost of Eq.
 package implements that GA with DEAP, as docs/mechanism.md reads Table I, and adds what a user
 needs around it. One module per part:
 
-- :mod:`~hexapilot.tuning.controller`: the problem to tune (:class:`TuningProblem`), evaluated for
-  a whole population in one call of the C++ batch on all cores; the composite cost; robust
+- :mod:`~hexapilot.tuning.problem`: what a problem is (:class:`Problem`, the protocol the
+  optimisers work on) and how costs over several cases combine;
+- :mod:`~hexapilot.tuning.controller`: a controller to tune (:class:`TuningProblem`), evaluated
+  for a whole population in one call of the C++ batch on all cores; the composite cost; robust
   plants (:func:`mass_variants`);
 - :mod:`~hexapilot.tuning.distributed`: the same on a Dask cluster (:class:`DaskEvaluator`);
 - :mod:`~hexapilot.tuning.driver`: what both optimisers share (individuals, statistics, the
   run's scaffold);
 - :mod:`~hexapilot.tuning.ga`: the GA (:func:`tune`), seeded and reproducible, checkpointed
-  every generation so that an interrupted run resumes to exactly the uninterrupted result;
+  every generation so that an interrupted run resumes to exactly the uninterrupted result; its
+  settings (:class:`GASettings`) in :mod:`~hexapilot.tuning.settings`;
 - :mod:`~hexapilot.tuning.checkpoint`: the checkpoint, validated on resume;
 - :mod:`~hexapilot.tuning.cmaes`: CMA-ES on the same cost and bounds (:func:`tune_cmaes`);
 - :mod:`~hexapilot.tuning.results`: :class:`TuningResult`, and the optimiser comparison
   (:func:`comparison_table`);
 - :mod:`~hexapilot.tuning.landscape`: a 2-D slice of the cost (:func:`cost_landscape`);
-- :mod:`~hexapilot.studies.tune`: a scenario's tuning, as the CLI runs it;
-- :mod:`~hexapilot.tuning.cueing`: tuning the motion cueing's washout (:class:`CueingProblem`),
-  and :mod:`~hexapilot.studies.cueing_tune`, a cueing scenario's tuning and report.
+- :mod:`~hexapilot.tuning.cueing`: tuning the motion cueing's washout (:class:`CueingProblem`).
+
+A scenario's tuning into a run folder, and its report, are studies
+(:mod:`hexapilot.studies.tune`, :mod:`hexapilot.studies.cueing_tune`).
 
 Gene names, bounds and intervals are in :mod:`hexapilot.genes`; the delay margins of tuned
 gains in :mod:`hexapilot.analysis`.
+
+The names below load their module on first use (PEP 562): reading a scenario's [tuning]
+table (:mod:`~hexapilot.tuning.settings`) does not load DEAP.
 """
 
-from hexapilot.genes import (
-    AXES,
-    CONTROLLERS,
-    DEFAULT_BOUNDS,
-    PILOT_BOUNDS,
-    STABILITY_INTERVALS,
-    GeneBounds,
-    gene_bounds,
-    gene_names,
-)
-from hexapilot.tuning.checkpoint import CHECKPOINT_NAME, CheckpointError, load_checkpoint
-from hexapilot.tuning.cmaes import tune_cmaes
-from hexapilot.tuning.controller import (
-    DEFAULT_EFFORT_WEIGHT,
-    DEFAULT_POSITION_WEIGHT,
-    PILOT_ERROR_BOUND,
-    TuningProblem,
-    composite_cost,
-    mass_variants,
-)
-from hexapilot.tuning.cueing import CUEING_BOUNDS, CueingBounds, CueingProblem, cueing_bounds
-from hexapilot.tuning.distributed import DaskEvaluator
-from hexapilot.tuning.driver import Individual
-from hexapilot.tuning.ga import (
-    GASettings,
-    crossover_arithmetic,
-    mutate_uniform,
-    random_individual,
-    select_tournament,
-    tune,
-    vary,
-)
-from hexapilot.tuning.landscape import CostLandscape, cost_landscape
-from hexapilot.tuning.results import (
-    LOGBOOK_HEADER,
-    TuningInterrupted,
-    TuningResult,
-    comparison_table,
-    convergence,
-    format_comparison,
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_SOURCES = {
+    # hexapilot.genes
+    "AXES": "hexapilot.genes",
+    "CONTROLLERS": "hexapilot.genes",
+    "CUEING_BOUNDS": "hexapilot.genes",
+    "DEFAULT_BOUNDS": "hexapilot.genes",
+    "PILOT_BOUNDS": "hexapilot.genes",
+    "STABILITY_INTERVALS": "hexapilot.genes",
+    "GeneBounds": "hexapilot.genes",
+    "cueing_bounds": "hexapilot.genes",
+    "gene_bounds": "hexapilot.genes",
+    "gene_names": "hexapilot.genes",
+    # hexapilot.tuning.checkpoint
+    "CHECKPOINT_NAME": "hexapilot.tuning.checkpoint",
+    "CheckpointError": "hexapilot.tuning.checkpoint",
+    "load_checkpoint": "hexapilot.tuning.checkpoint",
+    # hexapilot.tuning.cmaes
+    "tune_cmaes": "hexapilot.tuning.cmaes",
+    # hexapilot.tuning.cueing
+    "CueingProblem": "hexapilot.tuning.cueing",
+    # hexapilot.tuning.distributed
+    "DaskEvaluator": "hexapilot.tuning.distributed",
+    # hexapilot.tuning.driver
+    "Individual": "hexapilot.tuning.driver",
+    # hexapilot.tuning.ga
+    "crossover_arithmetic": "hexapilot.tuning.ga",
+    "mutate_uniform": "hexapilot.tuning.ga",
+    "random_individual": "hexapilot.tuning.ga",
+    "select_tournament": "hexapilot.tuning.ga",
+    "tune": "hexapilot.tuning.ga",
+    "vary": "hexapilot.tuning.ga",
+    # hexapilot.tuning.settings
+    "GASettings": "hexapilot.tuning.settings",
+    # hexapilot.tuning.landscape
+    "CostLandscape": "hexapilot.tuning.landscape",
+    "cost_landscape": "hexapilot.tuning.landscape",
+    # hexapilot.tuning.problem
+    "AGGREGATES": "hexapilot.tuning.problem",
+    "Problem": "hexapilot.tuning.problem",
+    # hexapilot.tuning.controller
+    "DEFAULT_EFFORT_WEIGHT": "hexapilot.tuning.controller",
+    "DEFAULT_POSITION_WEIGHT": "hexapilot.tuning.controller",
+    "PILOT_ERROR_BOUND": "hexapilot.tuning.controller",
+    "TuningProblem": "hexapilot.tuning.controller",
+    "composite_cost": "hexapilot.tuning.controller",
+    "mass_variants": "hexapilot.tuning.controller",
+    # hexapilot.tuning.results
+    "LOGBOOK_HEADER": "hexapilot.tuning.results",
+    "TuningInterrupted": "hexapilot.tuning.results",
+    "TuningResult": "hexapilot.tuning.results",
+    "comparison_table": "hexapilot.tuning.results",
+    "convergence": "hexapilot.tuning.results",
+    "format_comparison": "hexapilot.tuning.results",
+}
+"""Where each public name of the package lives."""
+
+_SUBMODULES = (
+    "checkpoint",
+    "cmaes",
+    "controller",
+    "cueing",
+    "distributed",
+    "driver",
+    "ga",
+    "landscape",
+    "problem",
+    "results",
+    "settings",
 )
 
-__all__ = [
-    "AXES",
-    "CHECKPOINT_NAME",
-    "CONTROLLERS",
-    "CUEING_BOUNDS",
-    "DEFAULT_BOUNDS",
-    "DEFAULT_EFFORT_WEIGHT",
-    "DEFAULT_POSITION_WEIGHT",
-    "LOGBOOK_HEADER",
-    "PILOT_BOUNDS",
-    "PILOT_ERROR_BOUND",
-    "STABILITY_INTERVALS",
-    "CheckpointError",
-    "CostLandscape",
-    "CueingBounds",
-    "CueingProblem",
-    "DaskEvaluator",
-    "GASettings",
-    "GeneBounds",
-    "Individual",
-    "TuningInterrupted",
-    "TuningProblem",
-    "TuningResult",
-    "comparison_table",
-    "composite_cost",
-    "convergence",
-    "cost_landscape",
-    "crossover_arithmetic",
-    "cueing_bounds",
-    "format_comparison",
-    "gene_bounds",
-    "gene_names",
-    "load_checkpoint",
-    "mass_variants",
-    "mutate_uniform",
-    "random_individual",
-    "select_tournament",
-    "tune",
-    "tune_cmaes",
-    "vary",
-]
+__all__ = sorted(_SOURCES)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _SOURCES:
+        value = getattr(importlib.import_module(_SOURCES[name]), name)
+    elif name in _SUBMODULES:
+        value = importlib.import_module(f"{__name__}.{name}")
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__) | set(_SUBMODULES))

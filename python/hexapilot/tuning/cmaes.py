@@ -13,8 +13,8 @@ from deap import tools
 
 from hexapilot.genes import STABILITY_INTERVALS, GeneBounds, gene_kind
 from hexapilot.io import jsonable
-from hexapilot.tuning.controller import TuningProblem
 from hexapilot.tuning.driver import Individual, Session, evaluate_invalid, statistics
+from hexapilot.tuning.problem import Problem
 from hexapilot.tuning.results import TuningResult, new_logbook
 
 __all__ = ["tune_cmaes"]
@@ -48,7 +48,7 @@ class _Coordinates:
 
 
 def tune_cmaes(
-    evaluate: TuningProblem | Callable[[np.ndarray], np.ndarray],
+    evaluate: Problem | Callable[[np.ndarray], np.ndarray],
     controller: str | None = None,
     *,
     bounds: Any = None,

@@ -18,12 +18,12 @@ import numpy as np
 import hexapilot as hp
 from hexapilot.analysis import delay_margin, linearized_gains
 from hexapilot.controllers import controller_from_genes
-from hexapilot.genes import AUGMENTED, GeneBounds, check_controller, gene_bounds
+from hexapilot.genes import AUGMENTED, GeneBounds, check_controller, gene_bounds, gene_names
 from hexapilot.paper import ROBUST_MASSES
 from hexapilot.params_io import platform_from_dict, platform_to_dict
+from hexapilot.tuning.problem import AGGREGATES, aggregate_costs
 
 __all__ = [
-    "AGGREGATES",
     "COSTS",
     "DEFAULT_EFFORT_WEIGHT",
     "DEFAULT_POSITION_WEIGHT",
@@ -44,9 +44,6 @@ DEFAULT_EFFORT_WEIGHT = 1.0
 
 COSTS = ("paper", "composite")
 """Costs: "paper" (Eq. 39) and "composite" (:func:`composite_cost`)."""
-
-AGGREGATES = ("worst", "mean")
-"""How robust tuning combines the costs over its plants: the worst (largest) or the mean."""
 
 
 def default_cost(robust: bool) -> str:
@@ -289,9 +286,46 @@ class TuningProblem:
             self._trajectory = hp.tabulated(t, u)
 
     @property
+    def label(self) -> str:
+        """What the tuning records as the tuned "controller": the controller's name."""
+        return self.controller
+
+    @property
     def n_genes(self) -> int:
         """Number of genes G of the controller."""
         return self.bounds.size
+
+    def resolve_bounds(self, bounds: Any) -> GeneBounds:
+        """Bounds given to an optimiser: overrides of the controller's (:func:`gene_bounds`,
+        pilot-aware with a pilot).
+
+        Parameters
+        ----------
+        bounds : GeneBounds, mapping or array (G, 2)
+            As :func:`gene_bounds` takes them.
+        """
+        return gene_bounds(self.controller, bounds, pilot_aware=self.pilot is not None)
+
+    def result_extra(self, best: np.ndarray) -> dict[str, Any]:
+        """With a pilot: its parameters and the best genes' delay margins per axis
+        (:func:`hexapilot.delay_margin`; None with the error when the gains have none).
+
+        Parameters
+        ----------
+        best : array (G,)
+            The best gene vector.
+        """
+        if self.pilot is None:
+            return {}
+        extra: dict[str, Any] = {"pilot": pilot_params(self.pilot)}
+        try:
+            margin = delay_margin(*linearized_gains(best, self.controller), self.pilot)
+        except ValueError as exc:  # e.g. a gain of 0: no margin to report
+            extra["delay_margin"] = None
+            extra["delay_margin_error"] = str(exc)
+        else:
+            extra["delay_margin"] = margin.as_dict()
+        return extra
 
     @property
     def gene_names(self) -> tuple[str, ...]:
@@ -359,9 +393,7 @@ class TuningProblem:
                     self.effort_weight,
                 )
             per_plant.append(np.where(np.isfinite(costs), costs, np.inf))
-        stacked = np.vstack(per_plant)
-        agg = stacked.max(axis=0) if self.aggregate == "worst" else stacked.mean(axis=0)
-        out[keep] = np.where(np.isfinite(agg), agg, np.inf)
+        out[keep] = aggregate_costs(np.vstack(per_plant).T, self.aggregate)
         return out
 
     def admissible(self, genes: np.ndarray) -> np.ndarray:
@@ -491,7 +523,7 @@ class TuningProblem:
             pilot=spec["pilot"],
             start=spec.get("start"),
             hold=spec["hold"],
-            bounds=GeneBounds.from_dict(spec["controller"], spec["bounds"]),
+            bounds=GeneBounds.from_dict(spec["bounds"], gene_names(spec["controller"])),
             cost=spec["cost"],
             position_weight=spec["position_weight"],
             effort_weight=spec["effort_weight"],

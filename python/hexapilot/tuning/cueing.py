@@ -18,7 +18,7 @@ GIL), run on a pool of threads, then the head's motion, the platform's perceptio
 metrics in NumPy; the aircraft's perception, the resampled motion and the workspace ranges are
 computed once per problem.
 
-Search bounds (:data:`CUEING_BOUNDS`, per field of ``ClassicalWashout``; every axis of a
+Search bounds (:data:`hexapilot.genes.CUEING_BOUNDS`, per field of ``ClassicalWashout``; every axis of a
 per-axis field gets the same) lie inside the validity bounds of
 ``ClassicalWashout.bounds``; bounds outside them are refused naming the gene.
 """
@@ -43,251 +43,18 @@ from hexapilot.cueing.head import DEFAULT_HEAD, head_motion
 from hexapilot.cueing.metrics import cueing_metrics
 from hexapilot.cueing.motion import AircraftMotion
 from hexapilot.cueing.perception import perceive
-from hexapilot.genes import (
-    DEFAULT_BOUNDS,
-    check_controller,
-    check_gene_bounds,
-    gene_kind,
-    gene_names,
-)
+from hexapilot.genes import GeneBounds, check_controller, cueing_bounds
 from hexapilot.params_io import platform_from_dict, platform_to_dict
 from hexapilot.simulation import simulate
-from hexapilot.tuning.controller import AGGREGATES
+from hexapilot.tuning.problem import AGGREGATES, aggregate_costs
 
 __all__ = [
-    "CUEING_BOUNDS",
     "CUEING_LABEL",
-    "CueingBounds",
     "CueingProblem",
-    "cueing_bounds",
-    "washout_field",
 ]
 
 CUEING_LABEL = "cueing"
 """What a cueing run records as its "controller" (the tuned object) in configurations and results."""
-
-CUEING_BOUNDS: dict[str, tuple[float, float]] = {
-    "force_scale": (0.1, 1.0),  # -
-    "force_limit": (0.5, 5.0),  # m/s^2
-    "hp_frequency": (0.5, 10.0),  # rad/s
-    "hp_damping": (0.5, 2.0),  # -
-    "hp_break": (0.1, 5.0),  # rad/s
-    "tilt_frequency": (0.5, 10.0),  # rad/s
-    "tilt_damping": (0.5, 2.0),  # -
-    "tilt_limit": (math.radians(1.0), math.radians(20.0)),  # rad
-    "tilt_rate_limit": (math.radians(0.5), math.radians(6.0)),  # rad/s
-    "tilt_servo_time": (0.02, 0.5),  # s (>= dt is checked against the problem's step)
-    "rate_scale": (0.1, 1.0),  # -
-    "rate_limit": (0.1, 1.0),  # rad/s
-    "rot_frequency": (0.2, 5.0),  # rad/s
-    "rot_damping": (0.5, 2.0),  # -
-}
-"""Default search bounds per field of ClassicalWashout (lower, upper), in its units: around the
-defaults and the published starting values of docs/cueing.md (scales 0.3-0.7, high-pass
-frequencies 2.5-5 rad/s, damping 0.7-1, break frequencies 0.2-2 rad/s), wide enough for a small
-and a large platform, and inside the validity bounds. The controller's genes, when tuned, take
-:data:`hexapilot.genes.DEFAULT_BOUNDS`."""
-
-_AXIS_SUFFIXES = ("_x", "_y", "_z", "_roll", "_pitch", "_yaw")
-
-
-def washout_field(name: str) -> str:
-    """The field of a washout parameter: ``"hp_frequency_z"`` -> ``"hp_frequency"``.
-
-    Parameters
-    ----------
-    name : str
-        A name of ``ClassicalWashout.parameter_names`` (a field name is returned as is).
-    """
-    for s in _AXIS_SUFFIXES:
-        if name.endswith(s) and name[: -len(s)] in CUEING_BOUNDS:
-            return name[: -len(s)]
-    return name
-
-
-def _validity() -> dict[str, tuple[float, float, bool]]:
-    """Per washout parameter: (lower, upper, lower_is_open) from ClassicalWashout.bounds."""
-    out = {}
-    for n, (lo, hi) in zip(_core.ClassicalWashout.parameter_names, _core.ClassicalWashout.bounds):
-        out[n] = (float(lo), float(hi), not washout_field(n).endswith("_scale"))
-    return out
-
-
-@dataclasses.dataclass(frozen=True)
-class CueingBounds:
-    """Search bounds of a cueing problem's genes (washout parameters, then controller genes).
-
-    Build one with :func:`cueing_bounds`. It offers what the GA, CMA-ES and checkpoints use of a
-    :class:`~hexapilot.genes.GeneBounds`: ``names``, ``lower``, ``upper``, ``size``,
-    :meth:`contains`, :meth:`to_dict`.
-
-    Attributes
-    ----------
-    names : tuple of str
-        Gene names: washout parameters (``ClassicalWashout.parameter_names``) then, when the
-        controller is tuned, its genes (:func:`hexapilot.genes.gene_names`).
-    lower, upper : ndarray (G,)
-        In each gene's unit (docs/cueing.md's parameter table, docs/mechanism.md's genes).
-    """
-
-    names: tuple[str, ...]
-    lower: np.ndarray
-    upper: np.ndarray
-
-    def __post_init__(self) -> None:
-        names = tuple(str(n) for n in self.names)
-        lower = np.array(self.lower, dtype=float).reshape(-1)
-        upper = np.array(self.upper, dtype=float).reshape(-1)
-        if lower.shape != (len(names),) or upper.shape != (len(names),):
-            raise ValueError(
-                f"bounds: {len(names)} genes, got lower {lower.shape} and upper {upper.shape}"
-            )
-        if len(set(names)) != len(names):
-            raise ValueError(f"genes: a gene is named twice in {list(names)}")
-        validity = _validity()
-        for n, lo, hi in zip(names, lower, upper):
-            if not (math.isfinite(lo) and math.isfinite(hi)):
-                raise ValueError(f"gene {n!r}: bounds must be finite, got [{lo}, {hi}]")
-            if lo > hi:
-                raise ValueError(f"gene {n!r}: lower bound {lo:g} > upper bound {hi:g}")
-            if n in validity:
-                vlo, vhi, open_lo = validity[n]
-                bad_lo = lo <= vlo if open_lo else lo < vlo
-                if bad_lo or hi > vhi or (hi == vhi and n == "tilt_limit"):
-                    left = "(" if open_lo else "["
-                    right = ")" if n == "tilt_limit" or math.isinf(vhi) else "]"
-                    raise ValueError(
-                        f"gene {n!r}: bounds [{lo:g}, {hi:g}] leave its documented range "
-                        f"{left}{vlo:g}, {vhi:g}{right} (ClassicalWashout.bounds)"
-                    )
-            elif gene_kind(n) in DEFAULT_BOUNDS:
-                check_gene_bounds(n, lo, hi)
-            else:
-                raise ValueError(
-                    f"gene {n!r}: not a washout parameter "
-                    f"({', '.join(_core.ClassicalWashout.parameter_names)}) nor a controller gene"
-                )
-        lower.setflags(write=False)
-        upper.setflags(write=False)
-        object.__setattr__(self, "names", names)
-        object.__setattr__(self, "lower", lower)
-        object.__setattr__(self, "upper", upper)
-
-    @property
-    def size(self) -> int:
-        """Number of genes G."""
-        return len(self.names)
-
-    def contains(self, genes: np.ndarray) -> np.ndarray:
-        """Whether each row of ``genes`` (N, G) lies within the bounds: bool (N,).
-
-        Parameters
-        ----------
-        genes : array, shape (N, G) or (G,)
-            Gene vectors in gene order.
-        """
-        genes = np.atleast_2d(np.asarray(genes, dtype=float))
-        return np.all((genes >= self.lower) & (genes <= self.upper), axis=1)
-
-    def check(self, genes: np.ndarray) -> np.ndarray:
-        """``genes`` as an (N, G) array, or ValueError naming the first gene outside its bounds.
-
-        Parameters
-        ----------
-        genes : array, shape (N, G)
-            Gene vectors in gene order.
-        """
-        genes = np.ascontiguousarray(genes, dtype=float)
-        if genes.ndim != 2 or genes.shape[1] != self.size:
-            raise ValueError(f"genes: expected shape (N, {self.size}), got {genes.shape}")
-        bad = np.argwhere(~((genes >= self.lower) & (genes <= self.upper)))
-        if bad.size:
-            i, j = bad[0]
-            raise ValueError(
-                f"genes[{i}]: gene {self.names[j]} = {genes[i, j]!r} is outside its bounds "
-                f"[{self.lower[j]:g}, {self.upper[j]:g}]"
-            )
-        return genes
-
-    def to_dict(self) -> dict[str, list[float]]:
-        """``{gene name: [lower, upper]}``, in gene order (JSON-serialisable)."""
-        return {n: [float(lo), float(hi)] for n, lo, hi in zip(self.names, self.lower, self.upper)}
-
-    @classmethod
-    def from_dict(cls, bounds: Mapping[str, Sequence[float]]) -> CueingBounds:
-        """Inverse of :meth:`to_dict` (gene order is the mapping's).
-
-        Parameters
-        ----------
-        bounds : mapping gene name -> (lower, upper)
-            As :meth:`to_dict` returns.
-        """
-        names = list(bounds)
-        return cls(tuple(names), [bounds[n][0] for n in names], [bounds[n][1] for n in names])
-
-
-def cueing_bounds(
-    genes: Sequence[str] | None = None,
-    overrides: Mapping[str, Sequence[float]] | None = None,
-    controller: str | None = None,
-) -> CueingBounds:
-    """The search bounds of a cueing problem: :data:`CUEING_BOUNDS` overlaid with overrides.
-
-    Parameters
-    ----------
-    genes : sequence of str, optional
-        Washout parameters to tune (names of ``ClassicalWashout.parameter_names``, or field names
-        such as ``"hp_frequency"`` for all its axes); default all 32.
-    overrides : mapping, optional
-        ``{name: (lower, upper)}``: a parameter, a field (all its axes), a controller gene
-        (``"kp3"``) or gene kind (``"kv"``); fields and kinds apply first.
-    controller : {"ctc", "nct"}, optional
-        Append this controller's genes (tuned with the washout), with
-        :data:`hexapilot.genes.DEFAULT_BOUNDS`.
-
-    Raises
-    ------
-    ValueError
-        An unknown name, or bounds outside a gene's documented range (naming the gene).
-    """
-    all_names = tuple(_core.ClassicalWashout.parameter_names)
-    if genes is None:
-        names = list(all_names)
-    else:
-        if isinstance(genes, str):
-            genes = [genes]
-        names = []
-        for g in genes:
-            expanded = [n for n in all_names if n == g or washout_field(n) == g]
-            if not expanded:
-                raise ValueError(
-                    f"genes: {g!r} is not a washout parameter; parameters are {', '.join(all_names)}"
-                )
-            names += [n for n in expanded if n not in names]
-    lower = [CUEING_BOUNDS[washout_field(n)][0] for n in names]
-    upper = [CUEING_BOUNDS[washout_field(n)][1] for n in names]
-    if controller is not None:
-        cnames = gene_names(check_controller(controller))
-        names += list(cnames)
-        lower += [DEFAULT_BOUNDS[gene_kind(n)][0] for n in cnames]
-        upper += [DEFAULT_BOUNDS[gene_kind(n)][1] for n in cnames]
-    overrides = dict(overrides or {})
-    groups = {washout_field(n) for n in names} | {gene_kind(n) for n in names}
-    unknown = [k for k in overrides if k not in names and k not in groups]
-    if unknown:
-        raise ValueError(f"bounds: unknown gene(s) {unknown}; genes are {names}")
-    ordered = [k for k in overrides if k not in names] + [k for k in overrides if k in names]
-    for key in ordered:
-        try:
-            lo, hi = (float(v) for v in overrides[key])
-        except (TypeError, ValueError):
-            raise ValueError(
-                f"gene {key!r}: bounds must be a pair (lower, upper), got {overrides[key]!r}"
-            ) from None
-        for i, n in enumerate(names):
-            if n == key or washout_field(n) == key or gene_kind(n) == key:
-                lower[i], upper[i] = lo, hi
-    return CueingBounds(tuple(names), lower, upper)
 
 
 def _motion_name(m: AircraftMotion, i: int) -> str:
@@ -330,7 +97,7 @@ class CueingProblem:
         The manoeuvres to tune on (pilot's frame). Record JSBSim manoeuvres once
         (:func:`hexapilot.cueing.fly`) and pass them here: nothing is recorded in the loop.
     genes : sequence of str, optional
-        The washout parameters to tune (parameter or field names, :func:`cueing_bounds`);
+        The washout parameters to tune (parameter or field names, :func:`~hexapilot.genes.cueing_bounds`);
         default all 32.
     washout : ClassicalWashout, optional
         The base washout: the value of every parameter not tuned; default ``ClassicalWashout()``.
@@ -344,9 +111,9 @@ class CueingProblem:
     tune_controller : bool
         Append the controller's genes to the tuned ones (bounds
         :data:`hexapilot.genes.DEFAULT_BOUNDS`).
-    bounds : mapping or CueingBounds, optional
-        Overrides of the search bounds (:func:`cueing_bounds`); resolved to a
-        :class:`CueingBounds` at construction.
+    bounds : mapping or GeneBounds, optional
+        Overrides of the search bounds (:func:`~hexapilot.genes.cueing_bounds`); resolved to a
+        :class:`~hexapilot.genes.GeneBounds` at construction.
     dt : float
         Step of the washout and the loop [s]; each motion is resampled at it.
     hold : bool
@@ -410,11 +177,11 @@ class CueingProblem:
         self.controller_genes = np.array(self.controller_genes, dtype=float).reshape(-1)
         controller_from_genes(self.controller, self.platform, self.controller_genes)  # validates
         self.head = np.array(DEFAULT_HEAD if self.head is None else self.head, dtype=float)
-        if not isinstance(self.bounds, CueingBounds):
+        if not isinstance(self.bounds, GeneBounds):
             self.bounds = cueing_bounds(
                 self.genes, self.bounds, self.controller if self.tune_controller else None
             )
-        n_wash = sum(n in _validity() for n in self.bounds.names)
+        n_wash = sum(n in _core.ClassicalWashout.parameter_names for n in self.bounds.names)
         self._washout_index = [
             list(_core.ClassicalWashout.parameter_names).index(n)
             for n in self.bounds.names[:n_wash]
@@ -450,6 +217,29 @@ class CueingProblem:
     def label(self) -> str:
         """What the tuning records as the tuned "controller": :data:`CUEING_LABEL`."""
         return CUEING_LABEL
+
+    def resolve_bounds(self, bounds: Any) -> GeneBounds:
+        """Bounds given to an optimiser: only the problem's own (give overrides to
+        ``CueingProblem(bounds=...)``, where they are checked against the step).
+
+        Parameters
+        ----------
+        bounds : GeneBounds
+            The problem's bounds (anything else is refused).
+        """
+        if bounds is not self.bounds:
+            raise ValueError("bounds: give a cueing problem's bounds to CueingProblem(bounds=...)")
+        return self.bounds
+
+    def result_extra(self, best: np.ndarray) -> dict[str, Any]:
+        """Nothing beyond the cost (a cueing result records its genes and cost).
+
+        Parameters
+        ----------
+        best : array (G,)
+            The best gene vector.
+        """
+        return {}
 
     def default_genes(self) -> np.ndarray:
         """The base washout's (and controller's) values of the tuned genes, (G,)."""
@@ -558,9 +348,7 @@ class CueingProblem:
             The mean (or worst) over the manoeuvres of the cueing cost [thresholds]; inf when
             any run failed.
         """
-        per = self.evaluate_per_motion(genes)
-        agg = per.max(axis=1) if self.aggregate == "worst" else per.mean(axis=1)
-        return np.where(np.isfinite(per).all(axis=1), agg, math.inf)
+        return aggregate_costs(self.evaluate_per_motion(genes), self.aggregate)
 
     __call__ = evaluate
 
@@ -628,7 +416,7 @@ class CueingProblem:
             controller=spec["controller"],
             controller_genes=spec["controller_genes"],
             tune_controller=spec["tune_controller"],
-            bounds=CueingBounds.from_dict(spec["bounds"]),
+            bounds=GeneBounds.from_dict(spec["bounds"]),
             dt=spec["dt"],
             hold=spec["hold"],
             head=spec["head"],

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from hexapilot.tuning.controller import TuningProblem
+from hexapilot.tuning.problem import Problem
 
 __all__ = ["CONNECT_TIMEOUT", "DaskEvaluator"]
 
@@ -15,20 +15,18 @@ CONNECT_TIMEOUT = 10
 """Seconds to wait for a Dask scheduler before giving up (a ConnectionError)."""
 
 
-def _evaluate_chunk(spec: Mapping[str, Any], genes: np.ndarray) -> np.ndarray:
-    """Worker side of :class:`DaskEvaluator`: rebuild the problem, evaluate one chunk."""
-    if spec.get("kind") == "cueing":
-        from hexapilot.tuning.cueing import CueingProblem
-
-        return CueingProblem.from_spec(spec).evaluate(genes)
-    return TuningProblem.from_spec(spec).evaluate(genes)
+def _evaluate_chunk(kind: type, spec: Mapping[str, Any], genes: np.ndarray) -> np.ndarray:
+    """Worker side of :class:`DaskEvaluator`: rebuild the problem (its class travels by
+    reference, its settings as plain data), evaluate one chunk."""
+    return kind.from_spec(spec).evaluate(genes)
 
 
 class DaskEvaluator:
-    """Evaluate a :class:`TuningProblem` on a Dask distributed cluster.
+    """Evaluate a tuning problem (:class:`~hexapilot.tuning.problem.Problem`) on a Dask
+    distributed cluster.
 
     The population is split into chunks; each chunk is one task in which a worker rebuilds
-    the problem from plain data (:meth:`TuningProblem.to_spec`: a Platform is a pybind11
+    the problem from plain data (its ``to_spec``: a Platform is a pybind11
     object that does not pickle, so its parameters travel instead) and calls
     :func:`hexapilot.simulate_batch` on it. Costs come back in population order and equal
     the local path's. Workers need hexapilot installed; run them with one Dask thread each
@@ -46,7 +44,7 @@ class DaskEvaluator:
         Number of chunks per population; default the number of workers.
     """
 
-    def __init__(self, problem: TuningProblem, scheduler: Any, chunks: int | None = None) -> None:
+    def __init__(self, problem: Problem, scheduler: Any, chunks: int | None = None) -> None:
         from dask.distributed import Client
 
         self.problem = problem
@@ -63,9 +61,10 @@ class DaskEvaluator:
             self.client = scheduler
         self.chunks = chunks
         self._spec = problem.to_spec()
+        self._kind = type(problem)
 
     def __call__(self, genes: np.ndarray) -> np.ndarray:
-        """Costs (N,) of genes (N, G), like :meth:`TuningProblem.evaluate`.
+        """Costs (N,) of genes (N, G), like the problem's ``evaluate``.
 
         Parameters
         ----------
@@ -78,7 +77,8 @@ class DaskEvaluator:
         n_chunks = self.chunks or max(1, len(self.client.scheduler_info()["workers"]))
         parts = [p for p in np.array_split(genes, min(n_chunks, len(genes))) if len(p)]
         futures = [
-            self.client.submit(_evaluate_chunk, self._spec, part, pure=False) for part in parts
+            self.client.submit(_evaluate_chunk, self._kind, self._spec, part, pure=False)
+            for part in parts
         ]
         return np.concatenate(self.client.gather(futures))
 

@@ -14,13 +14,10 @@ from typing import Any
 import numpy as np
 from deap import base, tools
 
-import hexapilot as hp
-from hexapilot.analysis import delay_margin, linearized_gains
 from hexapilot.genes import GeneBounds, check_controller, gene_bounds
-from hexapilot.io import jsonable
-from hexapilot.tuning.controller import TuningProblem, pilot_params
-from hexapilot.tuning.cueing import CueingProblem
+from hexapilot.io import jsonable, version
 from hexapilot.tuning.distributed import DaskEvaluator
+from hexapilot.tuning.problem import Problem
 from hexapilot.tuning.results import TuningResult
 
 __all__ = ["FitnessMin", "Individual", "Session", "evaluate_invalid", "statistics"]
@@ -106,77 +103,29 @@ def evaluate_invalid(evaluate: Callable, individuals: Sequence[Individual]) -> i
 
 
 def _resolve(evaluate: Any, controller: str | None, bounds: Any, description: Any):
-    """(callable, problem or None, controller, GeneBounds, description) from tune's inputs."""
-    cueing = _cueing_problem(evaluate)
-    if cueing is not None:
-        return _resolve_cueing(evaluate, cueing, controller, bounds, description)
-    problem = (
-        evaluate if isinstance(evaluate, TuningProblem) else getattr(evaluate, "problem", None)
-    )
-    if problem is not None and not isinstance(problem, TuningProblem):
+    """(callable, problem or None, label, GeneBounds, description) from tune's inputs: a
+    :class:`~hexapilot.tuning.problem.Problem` (or an evaluator of one, such as a
+    DaskEvaluator), or a plain callable with its controller."""
+    problem = evaluate if isinstance(evaluate, Problem) else getattr(evaluate, "problem", None)
+    if problem is not None and not isinstance(problem, Problem):
         problem = None
     if problem is not None:
-        if controller is not None and check_controller(controller) != problem.controller:
-            raise ValueError(
-                f"controller: {controller!r} differs from the problem's {problem.controller!r}"
-            )
-        controller = problem.controller
-        if bounds is None:
-            bounds = problem.bounds
-        else:
-            bounds = gene_bounds(controller, bounds, pilot_aware=problem.pilot is not None)
+        if controller is not None and str(controller).lower() != problem.label:
+            raise ValueError(f"controller: the problem tunes {problem.label!r}, not {controller!r}")
+        bounds = problem.bounds if bounds is None else problem.resolve_bounds(bounds)
         if description is None:
             description = problem.describe()
         fn = problem.evaluate if evaluate is problem else evaluate
-    else:
-        if controller is None:
-            if isinstance(bounds, GeneBounds):
-                controller = bounds.controller
-            else:
-                raise ValueError("controller: needed when evaluate is a plain callable")
-        controller = check_controller(controller)
-        bounds = gene_bounds(controller, bounds)
-        fn = evaluate
-        if not callable(fn):
-            raise TypeError("evaluate: expected a TuningProblem or a callable genes -> costs")
-    return fn, problem, controller, bounds, description
-
-
-def _cueing_problem(evaluate: Any) -> CueingProblem | None:
-    """The CueingProblem behind ``evaluate`` (itself or a DaskEvaluator's), or None."""
-    if isinstance(evaluate, CueingProblem):
-        return evaluate
-    problem = getattr(evaluate, "problem", None)
-    return problem if isinstance(problem, CueingProblem) else None
-
-
-def _resolve_cueing(evaluate: Any, problem: CueingProblem, controller, bounds, description):
-    """_resolve for a cueing problem: its label stands for the controller, its CueingBounds
-    for the bounds (overrides are refused: they belong to the problem)."""
-    if controller is not None and controller != problem.label:
-        raise ValueError(
-            f"controller: a cueing problem tunes {problem.label!r}, not {controller!r}"
-        )
-    if bounds is not None and bounds is not problem.bounds:
-        raise ValueError("bounds: give a cueing problem's bounds to CueingProblem(bounds=...)")
-    if description is None:
-        description = problem.describe()
-    fn = problem.evaluate if evaluate is problem else evaluate
-    return fn, problem, problem.label, problem.bounds, description
-
-
-def _pilot_extra(problem: Any, genes: np.ndarray) -> dict[str, Any]:
-    if not isinstance(problem, TuningProblem) or problem.pilot is None:
-        return {}
-    extra: dict[str, Any] = {"pilot": pilot_params(problem.pilot)}
-    try:
-        margin = delay_margin(*linearized_gains(genes, problem.controller), problem.pilot)
-    except ValueError as exc:  # e.g. a gain of 0: no margin to report
-        extra["delay_margin"] = None
-        extra["delay_margin_error"] = str(exc)
-    else:
-        extra["delay_margin"] = margin.as_dict()
-    return extra
+        return fn, problem, problem.label, bounds, description
+    if controller is None:
+        if isinstance(bounds, GeneBounds) and bounds.controller is not None:
+            controller = bounds.controller
+        else:
+            raise ValueError("controller: needed when evaluate is a plain callable")
+    controller = check_controller(controller)
+    if not callable(evaluate):
+        raise TypeError("evaluate: expected a tuning problem or a callable genes -> costs")
+    return evaluate, None, controller, gene_bounds(controller, bounds), description
 
 
 class Session:
@@ -211,7 +160,7 @@ class Session:
         if scheduler is not None:
             if problem is None:
                 raise ValueError(
-                    "scheduler: Dask evaluation needs a TuningProblem or a CueingProblem"
+                    "scheduler: Dask evaluation needs a tuning problem, not a callable"
                 )
             self.fn = self.dask = DaskEvaluator(problem, scheduler)
         self.config = jsonable(
@@ -222,7 +171,7 @@ class Session:
                 "settings": dict(settings),
                 "bounds": bounds.to_dict(),
                 "problem": dict(description) if description is not None else None,
-                "version": hp.__version__,
+                "version": version(),
             }
         )
         self.t0 = time.perf_counter()
@@ -306,5 +255,8 @@ class Session:
             population=np.asarray(population, dtype=float),
             population_costs=np.asarray(costs, dtype=float),
             config=self.config,
-            extra={**dict(extra or {}), **_pilot_extra(self.problem, best)},
+            extra={
+                **dict(extra or {}),
+                **(self.problem.result_extra(best) if self.problem is not None else {}),
+            },
         )

@@ -37,17 +37,17 @@ from hexapilot.tuning.checkpoint import (
     save_checkpoint,
     validate_checkpoint,
 )
-from hexapilot.tuning.controller import TuningProblem
 from hexapilot.tuning.driver import Individual, Session, evaluate_invalid, statistics
+from hexapilot.tuning.problem import Problem
 from hexapilot.tuning.results import (
     TuningInterrupted,
     TuningResult,
     logbook_from_records,
     new_logbook,
 )
+from hexapilot.tuning.settings import GASettings
 
 __all__ = [
-    "GASettings",
     "crossover_arithmetic",
     "mutate_uniform",
     "random_individual",
@@ -55,44 +55,6 @@ __all__ = [
     "tune",
     "vary",
 ]
-
-
-@dataclasses.dataclass(frozen=True)
-class GASettings:
-    """Table I's GA settings, as docs/mechanism.md reads them.
-
-    Attributes
-    ----------
-    population : int
-        Individuals per generation (Table I: 100).
-    generations : int
-        Generations after the initial one (Table I: 100).
-    crossover_rate : float
-        Probability that a pair mates (Table I: 0.75).
-    mutation_rate : float
-        Probability that a gene of a child is redrawn uniformly (Table I: 0.02).
-    tournament_size : int
-        Individuals per tournament (our reading: 3).
-    hall_of_fame : int
-        Best distinct individuals kept.
-    """
-
-    population: int = TABLE_I["population"]
-    generations: int = TABLE_I["generations"]
-    crossover_rate: float = TABLE_I["crossover_rate"]
-    mutation_rate: float = TABLE_I["mutation_rate"]
-    tournament_size: int = TABLE_I["tournament_size"]
-    hall_of_fame: int = 10
-
-    def __post_init__(self) -> None:
-        for name in ("population", "tournament_size", "hall_of_fame"):
-            if int(getattr(self, name)) < 1:
-                raise ValueError(f"{name}: must be >= 1, got {getattr(self, name)}")
-        if int(self.generations) < 0:
-            raise ValueError(f"generations: must be >= 0, got {self.generations}")
-        for name in ("crossover_rate", "mutation_rate"):
-            if not 0.0 <= float(getattr(self, name)) <= 1.0:
-                raise ValueError(f"{name}: must be in [0, 1], got {getattr(self, name)}")
 
 
 def random_individual(bounds: GeneBounds, rng: random.Random) -> Individual:
@@ -237,7 +199,7 @@ def vary(
 
 
 def tune(
-    evaluate: TuningProblem | Callable[[np.ndarray], np.ndarray],
+    evaluate: Problem | Callable[[np.ndarray], np.ndarray],
     controller: str | None = None,
     *,
     bounds: Any = None,
@@ -265,10 +227,12 @@ def tune(
 
     Parameters
     ----------
-    evaluate : TuningProblem, CueingProblem or callable
-        A problem (its :meth:`TuningProblem.evaluate` is the fitness, its bounds the
-        bounds), a :class:`~hexapilot.tuning.cueing.CueingProblem` (washout tuning: the
-        result's ``controller`` is "cueing"), a :class:`DaskEvaluator`, or any callable
+    evaluate : Problem or callable
+        A tuning problem (:class:`~hexapilot.tuning.problem.Problem`: its ``evaluate`` is the
+        fitness, its bounds the bounds, its label the result's ``controller``; a
+        :class:`~hexapilot.tuning.TuningProblem`, or a
+        :class:`~hexapilot.tuning.cueing.CueingProblem` whose label is "cueing"), a
+        :class:`DaskEvaluator` of one, or any callable
         mapping genes (N, G) to costs (N,) (non-finite = failed = inf). It is called once per
         generation.
     controller : {"ctc", "nct"}, optional
@@ -301,9 +265,9 @@ def tune(
     progress : bool
         Show a tqdm bar with generation, best cost and evaluations per second.
     scheduler : str or distributed.Client, optional
-        With a TuningProblem: evaluate on this Dask cluster (:class:`DaskEvaluator`).
+        With a problem: evaluate on this Dask cluster (:class:`DaskEvaluator`).
     description : mapping, optional
-        Describes a plain callable's problem in the records (a TuningProblem describes
+        Describes a plain callable's problem in the records (a problem describes
         itself).
     on_start : callable, optional
         Called once every check has passed and before anything is written (the CLI marks
