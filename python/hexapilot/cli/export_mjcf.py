@@ -19,14 +19,14 @@ def cmd_export_mjcf(args) -> int:
     args : argparse.Namespace
         The parsed options.
     """
-    import hexapilot as hp
+    from hexapilot._core import Platform
     from hexapilot.io import write_atomic
     from hexapilot.mjcf import to_mjcf
 
     if args.scenario is not None:
         plant = load_scenario(args.scenario).make_plant()
     else:
-        plant = hp.Platform.default()
+        plant = Platform.default()
     if args.platform_mass is not None:
         try:
             plant.platform_mass = args.platform_mass

@@ -122,20 +122,20 @@ class Scenario:
         force : bool
             Return the pilot even if it is not enabled.
         """
-        import hexapilot as hp
+        from hexapilot._core import Pilot
 
         if not (self.pilot.enabled or force):
             return None
-        return hp.Pilot(delay=self.pilot.delay, lag=self.pilot.lag)
+        return Pilot(delay=self.pilot.delay, lag=self.pilot.lag)
 
     def make_trajectory(self):
         """hp.trajectory(name) about the path's centre, or hp.tabulated from the CSV file."""
-        import hexapilot as hp
+        from hexapilot.simulation import tabulated, trajectory
 
         if self.trajectory_file is not None:
             t, u = read_trajectory_csv(self.trajectory_file, self.source)
-            return hp.tabulated(t, u)
-        return hp.trajectory(self.trajectory, home=self.path_centre)
+            return tabulated(t, u)
+        return trajectory(self.trajectory, home=self.path_centre)
 
     def make_start(self):
         """(u0, u0_dot) or None (at rest at the home pose)."""

@@ -335,7 +335,7 @@ def _read_start(c: _Checker, d: dict, raw: dict) -> tuple[np.ndarray | None, np.
     c.keys("start", s, _START)
     raw["start"] = {}
     if "position" in s or "angles_deg" in s:
-        from hexapilot import Platform
+        from hexapilot._core import Platform
 
         pos, ang = _pose(c, "start", s, ("position", "angles_deg"), Platform.default().home_pose)
         start_pose = np.array(pos + list(np.radians(ang)))
@@ -349,7 +349,7 @@ def _read_start(c: _Checker, d: dict, raw: dict) -> tuple[np.ndarray | None, np.
 
 def _read_platforms(c: _Checker, d: dict, raw: dict) -> tuple[dict, dict, bool]:
     """[plant] and [model]: overlays on Platform.default(), validated now."""
-    from hexapilot import Platform
+    from hexapilot._core import Platform
 
     allowed = set(Platform.parameter_names) | {"crank_axis_angles_deg"}
     plant = dict(c.table("plant", d.get("plant", {})))

@@ -15,7 +15,8 @@ from typing import Any
 
 import numpy as np
 
-import hexapilot as hp
+from hexapilot import simulation
+from hexapilot._core import Pilot, Platform, Trajectory, cost_weights
 from hexapilot.analysis import delay_margin, linearized_gains
 from hexapilot.controllers import controller_from_genes
 from hexapilot.genes import AUGMENTED, GeneBounds, check_controller, gene_bounds, gene_names
@@ -66,8 +67,8 @@ def default_cost(robust: bool) -> str:
 
 
 def mass_variants(
-    masses: Sequence[float] = ROBUST_MASSES, base_platform: hp.Platform | None = None
-) -> list[hp.Platform]:
+    masses: Sequence[float] = ROBUST_MASSES, base_platform: Platform | None = None
+) -> list[Platform]:
     """Copies of a platform with different platform masses, for robust tuning.
 
     Only ``platform_mass`` changes (kg), as in the paper's Fig. 10; the inertia stays.
@@ -79,7 +80,7 @@ def mass_variants(
     base_platform : Platform, optional
         The platform to copy; default :meth:`hexapilot.Platform.default`.
     """
-    base_platform = hp.Platform.default() if base_platform is None else base_platform
+    base_platform = Platform.default() if base_platform is None else base_platform
     plants = []
     for m in masses:
         p = base_platform.copy()
@@ -89,11 +90,11 @@ def mass_variants(
 
 
 def pilot_params(pilot: Any) -> dict[str, float] | None:
-    """{'delay': T, 'lag': t_lag} of a pilot given as hp.Pilot, mapping or (T, t_lag).
+    """{'delay': T, 'lag': t_lag} of a pilot given as Pilot, mapping or (T, t_lag).
 
     Parameters
     ----------
-    pilot : hp.Pilot, mapping {"delay", "lag"}, (T, t_lag) or None
+    pilot : Pilot, mapping {"delay", "lag"}, (T, t_lag) or None
         The pilot block of Eq. 44 (T, t_lag in s); None stays None.
     """
     if pilot is None:
@@ -106,17 +107,17 @@ def pilot_params(pilot: Any) -> dict[str, float] | None:
 
 
 def make_pilot(pilot: Any) -> Any:
-    """An hp.Pilot from any form accepted by :func:`pilot_params` (None stays None).
+    """An Pilot from any form accepted by :func:`pilot_params` (None stays None).
 
     Parameters
     ----------
-    pilot : hp.Pilot, mapping {"delay", "lag"}, (T, t_lag) or None
+    pilot : Pilot, mapping {"delay", "lag"}, (T, t_lag) or None
         The pilot block of Eq. 44.
     """
-    if pilot is None or isinstance(pilot, hp.Pilot):
+    if pilot is None or isinstance(pilot, Pilot):
         return pilot
     p = pilot_params(pilot)
-    return hp.Pilot(delay=p["delay"], lag=p["lag"])
+    return Pilot(delay=p["delay"], lag=p["lag"])
 
 
 PILOT_ERROR_BOUND = 0.3
@@ -138,7 +139,7 @@ class TuningProblem:
         gains and adaptation rates are genes, docs/adaptive.md; bounds
         :func:`hexapilot.genes.default_bounds`). A gene row the controller rejects
         (ki >= kv kp, kv^2 < 4 kp for the adaptive law) costs inf without being simulated.
-    trajectory : str, (t, u) or hp.Trajectory
+    trajectory : str, (t, u) or Trajectory
         A scenario name of :func:`hexapilot.trajectory` ("path1", "path2", "path3", "step",
         "twist"), or tabulated arrays t (n,) [s] and u (n, 6) [m, rad]
         (:func:`hexapilot.tabulated`). Names and arrays cross process boundaries
@@ -156,7 +157,7 @@ class TuningProblem:
         Simulated time [s]; default the trajectory's (4 s paths, 2 s step).
     dt : float
         Fixed step [s].
-    pilot : hp.Pilot, mapping {"delay", "lag"}, (T, t_lag) or None
+    pilot : Pilot, mapping {"delay", "lag"}, (T, t_lag) or None
         Pilot block in the loop (Eqs. 44-45). With a pilot and no ``bounds``, the
         pilot-aware bounds :data:`PILOT_BOUNDS` are used.
     start : None, "trajectory" or (u0 (6,), u0_dot (6,))
@@ -241,11 +242,11 @@ class TuningProblem:
             if not self.plants:
                 raise ValueError("plants: empty list")
             if self.model is None:
-                self.model = hp.Platform.default()
+                self.model = Platform.default()
             if self.plant is None:
                 self.plant = self.plants[0]
         if self.plant is None:
-            self.plant = hp.Platform.default()
+            self.plant = Platform.default()
         if self.model is None:
             self.model = self.plant
         self.pilot = make_pilot(self.pilot)
@@ -273,9 +274,9 @@ class TuningProblem:
             if self.path_centre is None:
                 self.path_centre = self.plant.home_pose
             self.path_centre = np.array(self.path_centre, dtype=float).reshape(6)
-            self._trajectory = hp.trajectory(self.trajectory, home=self.path_centre)
+            self._trajectory = simulation.trajectory(self.trajectory, home=self.path_centre)
             self._tabulated = None
-        elif isinstance(self.trajectory, hp.Trajectory):
+        elif isinstance(self.trajectory, Trajectory):
             self._trajectory = self.trajectory  # local use only: it does not pickle
             self._tabulated = None
         else:
@@ -283,7 +284,7 @@ class TuningProblem:
             t = np.ascontiguousarray(t, dtype=float)
             u = np.ascontiguousarray(u, dtype=float)
             self._tabulated = (t, u)
-            self._trajectory = hp.tabulated(t, u)
+            self._trajectory = simulation.tabulated(t, u)
 
     @property
     def label(self) -> str:
@@ -342,7 +343,7 @@ class TuningProblem:
             start = (np.asarray(u0, dtype=float), np.asarray(u0_dot, dtype=float))
         else:
             start = self.start
-        run = hp.simulate_batch_metrics if metrics else hp.simulate_batch
+        run = simulation.simulate_batch_metrics if metrics else simulation.simulate_batch
         return run(
             plant,
             self.model,
@@ -388,7 +389,7 @@ class TuningProblem:
             else:
                 costs = composite_cost(
                     self._batch(plant, genes[keep], metrics=True),
-                    hp.cost_weights(plant),
+                    cost_weights(plant),
                     self.position_weight,
                     self.effort_weight,
                 )
@@ -438,7 +439,7 @@ class TuningProblem:
         {"delay", "lag"}, a tabulated trajectory its arrays. :meth:`from_spec` inverts it.
         """
         spec = self._common_spec()
-        if isinstance(self.trajectory, hp.Trajectory):
+        if isinstance(self.trajectory, Trajectory):
             raise TypeError(
                 "trajectory: a Trajectory object cannot cross process boundaries; give the "
                 "scenario name or the tabulated (t, u) arrays"
@@ -459,7 +460,7 @@ class TuningProblem:
         reduced to its length and SHA-256, and without ``threads`` (results do not depend on
         it). Resuming a run compares this."""
         spec = self._common_spec()
-        if isinstance(self.trajectory, hp.Trajectory):
+        if isinstance(self.trajectory, Trajectory):
             spec["trajectory"] = {"object": repr(self.trajectory)}
         elif self._tabulated is None:
             spec["trajectory"] = {"name": self.trajectory}

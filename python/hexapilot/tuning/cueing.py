@@ -35,7 +35,6 @@ from typing import Any
 
 import numpy as np
 
-import hexapilot as hp
 from hexapilot import _core
 from hexapilot.controllers import controller_from_genes
 from hexapilot.cueing.chain import DEFAULT_GAINS, workspace_ranges
@@ -169,7 +168,7 @@ class CueingProblem:
             raise ValueError(f"dt: must be > 0 s, got {self.dt}")
         self.controller = check_controller(self.controller)
         self.washout = _core.ClassicalWashout() if self.washout is None else self.washout.copy()
-        self.platform = hp.Platform.default() if self.platform is None else self.platform
+        self.platform = _core.Platform.default() if self.platform is None else self.platform
         if self.controller_genes is None:
             if self.controller != "ctc":
                 raise ValueError("controller_genes: needed for an NCT in the loop")

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-import hexapilot as hp
+from hexapilot._core import Pilot
 from hexapilot.analysis import linearized_gains
 from hexapilot.genes import gene_names
 from hexapilot.io import jsonable, read_json, version, write_json
@@ -310,7 +310,7 @@ def compute(run, st: Settings, log) -> Computation:
         Progress lines.
     """
     pilot_cfg = load_scenario("pilot").pilot
-    pilot = hp.Pilot(delay=pilot_cfg.delay, lag=pilot_cfg.lag)
+    pilot = Pilot(delay=pilot_cfg.delay, lag=pilot_cfg.lag)
     scen = {p: _scenario(p, st) for p in PATHS}
     tuned = _tune_all(run, st, log, scen)
     log("simulating the tuned controllers")
