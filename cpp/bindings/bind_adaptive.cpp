@@ -133,6 +133,27 @@ Plain data with the core's defaults; validated when a Controller is built with i
   m.def(
       "estimate_count", [](const std::string& name) { return estimate_count(spec_of(name).augmentation); },
       py::arg("name"), "Columns of SimulationResult.estimates for controller `name`.");
+  m.def(
+      "controller_names",
+      [] {
+        // Every name controller_spec accepts, from the core's own naming (controller_name):
+        // augmentation by augmentation, CTC before NCT.
+        std::vector<std::string> names;
+        for (const Augmentation a :
+             {Augmentation::none, Augmentation::integral, Augmentation::adaptive, Augmentation::neuro_fuzzy})
+          for (const ControllerKind k : {ControllerKind::ctc, ControllerKind::nct}) {
+            const std::string name = controller_name({k, a});
+            try {
+              const ControllerSpec s = controller_spec(name);
+              if (s.kind == k && s.augmentation == a) names.push_back(name);
+            } catch (const std::invalid_argument&) {
+              // a combination the core does not build (adaptive NCT, neuro-fuzzy NCT)
+            }
+          }
+        return names;
+      },
+      "Names of every controller the core builds, in order: 'ctc', 'nct', then the augmented ones "
+      "(docs/adaptive.md).");
 }
 
 }  // namespace hexapilot::bindings

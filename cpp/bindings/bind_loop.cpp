@@ -131,7 +131,7 @@ Defaults T = 0.2 s, t_lag = 0.1 s (docs/mechanism.md). See docs/pilot.md for the
              validate_pilot(pilot);  // std::invalid_argument -> ValueError
              return pilot;
            }),
-           py::arg("delay") = 0.2, py::arg("lag") = 0.1)
+           py::arg("delay") = Pilot{}.delay, py::arg("lag") = Pilot{}.lag)
       .def_readonly("delay", &Pilot::delay, "T: transport delay [s].")
       .def_readonly("lag", &Pilot::lag, "t_lag: first-order lag constant [s].")
       .def("__repr__", [](const Pilot& p) {
@@ -299,6 +299,20 @@ frequency [rad/s] override the scenario's.)doc");
   m.def(
       "cost_weights", [](const Platform& p) { return vec(cost_weights(p)); }, py::arg("platform"),
       "The weights w_n of Eq. 39: [1, 1, 1, r, r, r] with r the platform radius [m].");
+  m.def(
+      "loop_defaults",
+      [] {
+        const LoopSettings s;
+        py::dict d;
+        d["t_span"] = s.t_span;
+        d["dt"] = s.dt;
+        d["hold"] = s.hold;
+        d["error_bound"] = s.error_bound;
+        d["max_series_bytes"] = s.max_series_bytes;
+        return d;
+      },
+      "The closed loop's defaults (LoopSettings): t_span [s], dt [s], hold, error_bound [m], "
+      "max_series_bytes.");
 
   // Runs.
   m.def(

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['Adaptation', 'ClassicalWashout', 'Controller', 'ForwardKinematicsError', 'ParameterError', 'Pilot', 'Platform', 'SingularConfigurationError', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'cost_weights', 'estimate_count', 'gene_names', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'simd_info', 'trajectory']
+__all__: list[str] = ['Adaptation', 'ClassicalWashout', 'Controller', 'ForwardKinematicsError', 'ParameterError', 'Pilot', 'Platform', 'SingularConfigurationError', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'controller_names', 'cost_weights', 'estimate_count', 'gene_names', 'loop_defaults', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'simd_info', 'trajectory']
 class WorkspaceError(ValueError):
     """
     A pose outside the workspace: the message names the leg(s) and by how much the loop fails to close.
@@ -746,6 +746,10 @@ def adaptation_gene_bounds(name: str) -> list[tuple[float, float]]:
     """
     (low, high) of each augmentation gene of controller `name`, after the outer loop's genes.
     """
+def controller_names() -> list[str]:
+    """
+    Names of every controller the core builds, in order: 'ctc', 'nct', then the augmented ones (docs/adaptive.md).
+    """
 def cost_weights(platform: Platform) -> numpy.ndarray:
     """
     The weights w_n of Eq. 39: [1, 1, 1, r, r, r] with r the platform radius [m].
@@ -757,6 +761,10 @@ def estimate_count(name: str) -> int:
 def gene_names(kind: str) -> list[str]:
     """
     Names of the genes of 'ctc' (12), 'nct' (16) or an augmented controller (docs/adaptive.md), in order.
+    """
+def loop_defaults() -> dict:
+    """
+    The closed loop's defaults (LoopSettings): t_span [s], dt [s], hold, error_bound [m], max_series_bytes.
     """
 def payload_parameter_names() -> list[str]:
     ...

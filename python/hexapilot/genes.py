@@ -100,14 +100,15 @@ __all__ = [
     "washout_field",
 ]
 
-BASE_CONTROLLERS = ("ctc", "nct")
+CONTROLLERS = tuple(_core.controller_names())
+"""Every controller name the core knows, the core's order (``_core.controller_names``)."""
+
+BASE_CONTROLLERS = CONTROLLERS[:2]
 """The paper's controllers: CTC (Eq. 27) and NCT (Eqs. 30-32)."""
 
-AUGMENTED = ("ctc_integral", "nct_integral", "adaptive_ctc", "neuro_fuzzy")
-"""The augmented controllers for unknown payloads (docs/adaptive.md, :mod:`hexapilot.adaptive`)."""
-
-CONTROLLERS = BASE_CONTROLLERS + AUGMENTED
-"""Every controller name the core knows."""
+AUGMENTED = CONTROLLERS[2:]
+"""The augmented controllers for unknown payloads (docs/adaptive.md, :mod:`hexapilot.adaptive`):
+ctc_integral, nct_integral, adaptive_ctc, neuro_fuzzy."""
 
 AXES = ("x", "y", "z", "theta", "phi", "psi")
 """Task-space axes, in the order of u (docs/mechanism.md)."""

@@ -1,17 +1,17 @@
-"""Platform parameters to and from TOML and plain dicts.
+"""Platform parameters to and from plain dicts (what crosses process boundaries and scenario
+tables).
 
 The parameter names and their defaults live in C++ (``Platform.parameter_names``; the values
 and their sources are listed in docs/mechanism.md); this module only moves values. Reading
-overlays a file on the reference mechanism; unknown keys are an error.
+overlays the values on the reference mechanism; unknown keys are an error. A platform's TOML
+file is read and written by the core's own pair, ``Platform.from_toml`` and
+``Platform.to_toml``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any
-
-import tomllib
 
 from hexapilot._core import ParameterError, Platform
 
@@ -19,8 +19,6 @@ __all__ = [
     "ParameterError",
     "platform_from_dict",
     "platform_to_dict",
-    "read_platform",
-    "write_platform",
 ]
 
 
@@ -54,34 +52,3 @@ def platform_from_dict(values: Mapping[str, Any], base: Platform | None = None) 
         An unknown key or an invalid value; ``.parameter`` names the field.
     """
     return Platform.from_dict(values, base=base)
-
-
-def write_platform(platform: Platform, path) -> Path:
-    """Write all parameters to a TOML file (a ``[platform]`` table), atomically.
-
-    Parameters
-    ----------
-    platform : Platform
-        The mechanism.
-    path : path
-        The TOML file to write.
-    """
-    import tomli_w
-
-    from hexapilot.io import write_atomic
-
-    return write_atomic(path, tomli_w.dumps({"platform": platform_to_dict(platform)}))
-
-
-def read_platform(path) -> Platform:
-    """Read a TOML file written by :func:`write_platform` (or any subset of its keys).
-
-    Parameters
-    ----------
-    path : path
-        The TOML file to read.
-    """
-    data = tomllib.loads(Path(path).read_text())
-    if set(data) != {"platform"}:
-        raise ValueError(f"{path}: expected a single [platform] table, got {sorted(data)}")
-    return platform_from_dict(data["platform"])

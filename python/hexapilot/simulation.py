@@ -7,8 +7,12 @@ vectors, :func:`simulate_batch_metrics` their scalar metrics (one return type ea
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import os
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 
@@ -16,8 +20,10 @@ from hexapilot import _core
 from hexapilot._core import Pilot, Platform, Trajectory
 
 __all__ = [
+    "LOOP_DEFAULTS",
     "SERIES",
     "SimulationResult",
+    "map_threads",
     "simulate",
     "simulate_batch",
     "simulate_batch_metrics",
@@ -26,6 +32,12 @@ __all__ = [
 ]
 
 trajectory = _core.trajectory
+
+LOOP_DEFAULTS = MappingProxyType(dict(_core.loop_defaults()))
+"""The closed loop's defaults, the C++ core's (``LoopSettings`` in loop.hpp): ``dt`` [s],
+``hold``, ``error_bound`` [m], ``t_span`` [s] (a trajectory's own span is used instead) and
+``max_series_bytes``. Every default of a step, a hold or an error bound in the package reads
+them here."""
 
 
 def tabulated(t: Sequence[float], u: Sequence[Sequence[float]], bc_type="not-a-knot") -> Trajectory:
@@ -198,12 +210,12 @@ def simulate(
     controller: _core.Controller,
     traj: Trajectory,
     t_span: float | None = None,
-    dt: float = 1e-3,
+    dt: float = LOOP_DEFAULTS["dt"],
     pilot: Pilot | None = None,
     start=None,
-    hold: bool = True,
+    hold: bool = LOOP_DEFAULTS["hold"],
     torque_limit=None,
-    error_bound: float = 0.5,
+    error_bound: float = LOOP_DEFAULTS["error_bound"],
     weights=None,
     max_series_bytes: float | None = None,
 ) -> SimulationResult:
@@ -318,13 +330,13 @@ def simulate_batch(
     traj: Trajectory,
     genes,
     t_span: float | None = None,
-    dt: float = 1e-3,
+    dt: float = LOOP_DEFAULTS["dt"],
     pilot: Pilot | None = None,
     start=None,
-    hold: bool = True,
+    hold: bool = LOOP_DEFAULTS["hold"],
     threads: int | None = None,
     torque_limit=None,
-    error_bound: float = 0.5,
+    error_bound: float = LOOP_DEFAULTS["error_bound"],
     weights=None,
     lanes: int = -1,
 ) -> np.ndarray:
@@ -382,13 +394,13 @@ def simulate_batch_metrics(
     traj: Trajectory,
     genes,
     t_span: float | None = None,
-    dt: float = 1e-3,
+    dt: float = LOOP_DEFAULTS["dt"],
     pilot: Pilot | None = None,
     start=None,
-    hold: bool = True,
+    hold: bool = LOOP_DEFAULTS["hold"],
     threads: int | None = None,
     torque_limit=None,
-    error_bound: float = 0.5,
+    error_bound: float = LOOP_DEFAULTS["error_bound"],
     weights=None,
     lanes: int = -1,
 ) -> dict:
@@ -427,3 +439,27 @@ def simulate_batch_metrics(
     )
     d["status"] = np.array(d["status"])
     return d
+
+
+def map_threads(fn: Callable[[Any], Any], jobs: Iterable[Any], threads: int | None = None) -> list:
+    """``[fn(job) for job in jobs]`` on a pool of Python threads, in the jobs' order: the one
+    thread pool of the package's Python side, for work whose heavy part is C++ that releases
+    the GIL (a run, a washout). One worker or one job runs in the calling thread.
+
+    Parameters
+    ----------
+    fn : callable job -> result
+        What to run per job.
+    jobs : iterable
+        The jobs.
+    threads : int, optional
+        Worker threads (None: one per core); results do not depend on it.
+    """
+    jobs = list(jobs)
+    workers = int(threads) if threads is not None else (os.cpu_count() or 1)
+    if workers < 1:
+        raise ValueError(f"threads must be >= 1, got {threads}")
+    if workers == 1 or len(jobs) <= 1:
+        return [fn(job) for job in jobs]
+    with ThreadPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+        return list(pool.map(fn, jobs))

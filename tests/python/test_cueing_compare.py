@@ -55,7 +55,9 @@ def test_default_cost_is_cues_and_tuned_is_no_worse_or_says_no(summary):
         ref = cu.cue(m, washout=cu.default_washout(p), platform=p, dt=DT)
         assert r.default["status"] == ref.status == "ok"
         assert r.default["cost"] == pytest.approx(ref.metrics.cost, rel=1e-12)
-        assert r.default["rms_error"] == pytest.approx(list(ref.metrics.rms_error), rel=1e-12)
+        assert r.default["rms_error_per_channel"] == pytest.approx(
+            list(ref.metrics.rms_error), rel=1e-12
+        )
         assert r.default["workspace_used"] == pytest.approx(np.max(ref.metrics.workspace_used))
         # the tuned washout run by cue() again, from the reported genes alone
         w = cu.default_washout(p).to_vector()

@@ -37,7 +37,8 @@ def _motion(kind="surge", duration=2.0):
 
 
 def test_cost_equals_cue_cost():
-    """The problem's cost (shared aircraft side, threads) equals cue()'s for the same washout."""
+    """The problem's cost (shared aircraft side, threads) is cue()'s for the same washout, to the
+    bit: one chain (cueing.chain.wash and follow), its per-problem caches change nothing."""
     ms = {"surge": _motion("surge"), "sway": _motion("sway")}
     pr = CueingProblem(ms, genes=GENES, dt=DT, threads=2)
     rng = np.random.default_rng(4)
@@ -51,7 +52,7 @@ def test_cost_equals_cue_cost():
         for k, m in enumerate(ms.values()):
             r = cu.cue(m, washout=cu.ClassicalWashout.from_vector(vec), dt=DT)
             assert r.ok
-            assert per[i, k] == pytest.approx(r.metrics.cost, rel=1e-12)
+            assert per[i, k] == r.metrics.cost
     assert np.allclose(pr.evaluate(genes), per.mean(axis=1), rtol=1e-14)
     worst = CueingProblem(ms, genes=GENES, dt=DT, aggregate="worst", threads=1)
     assert np.allclose(worst.evaluate(genes), per.max(axis=1), rtol=1e-12)

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from hexapilot.genes import CONTROLLERS
-from hexapilot.scenario import builtin_scenarios, load_scenario
+from hexapilot.scenario import PilotConfig, builtin_scenarios, load_scenario
 
 __all__ = [
     "CliError",
@@ -99,7 +99,8 @@ def add_scenario_options(p: argparse.ArgumentParser, *, default: str | None = No
     p.add_argument(
         "--pilot",
         action="store_true",
-        help="put the scenario's pilot in the loop (default T = 0.2 s, t_lag = 0.1 s)",
+        help="put the scenario's pilot in the loop (default T = "
+        f"{PilotConfig().delay:g} s, t_lag = {PilotConfig().lag:g} s)",
     )
     p.add_argument("--no-pilot", action="store_true", help="take the pilot out of the loop")
     p.add_argument(

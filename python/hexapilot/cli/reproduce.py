@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from hexapilot._core import Pilot
 from hexapilot.cli.options import CliError, add_out_options
 from hexapilot.paper import TABLE_I
 from hexapilot.studies.reproduce.settings import Settings
@@ -92,6 +93,7 @@ def settings_from_args(args) -> Settings:
         raise CliError(f"--threads must be >= 1, got {s.threads}")
     if s.landscape_grid < 2 or s.gif_frames < 2:
         raise CliError("--landscape-grid and --gif-frames must be >= 2")
-    if s.t_span is not None and s.t_span <= 0.2:
-        raise CliError("--t-span must be longer than the pilot's 0.2 s delay")
+    delay = Pilot().delay  # the default pilot's, which the pilot-aware runs use
+    if s.t_span is not None and s.t_span <= delay:
+        raise CliError(f"--t-span must be longer than the pilot's {delay:g} s delay")
     return s

@@ -20,7 +20,10 @@ from hexapilot.scenario import load_scenario
 from hexapilot.studies import cueing_tune, runs
 from hexapilot.studies import tune as tune_study
 from hexapilot.tuning.checkpoint import CheckpointError
+from hexapilot.tuning.controller import COSTS
+from hexapilot.tuning.problem import AGGREGATES
 from hexapilot.tuning.results import TuningInterrupted
+from hexapilot.tuning.settings import OPTIMIZERS
 
 # --- tune --------------------------------------------------------------------------------------
 
@@ -220,7 +223,7 @@ def register(sub) -> None:
     p.add_argument("--out", metavar="DIR", help="the run folder (required unless --resume)")
     p.add_argument("--overwrite", action="store_true", help="start afresh in an existing DIR")
     p.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR")
-    p.add_argument("--optimizer", choices=("ga", "cmaes"), help="default: ga (Table I)")
+    p.add_argument("--optimizer", choices=OPTIMIZERS, help="default: ga (Table I)")
     p.add_argument("--population", type=int, metavar="N", help="default: 100 (Table I)")
     p.add_argument("--generations", type=int, metavar="N", help="default: 100 (Table I)")
     p.add_argument(
@@ -233,7 +236,7 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--cost",
-        choices=("paper", "composite"),
+        choices=COSTS,
         help="paper: Eq. 39 (default); composite: adds position error and effort",
     )
     p.add_argument(
@@ -244,7 +247,7 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--robust-aggregate",
-        choices=("worst", "mean"),
+        choices=AGGREGATES,
         help="how robust tuning combines the plants' costs (default worst)",
     )
     p.add_argument(

@@ -26,6 +26,7 @@ from hexapilot.cueing.chain import cue, default_controller, default_washout
 from hexapilot.cueing.head import head_motion
 from hexapilot.cueing.motion import AircraftMotion
 from hexapilot.cueing.omct import DEFAULT_AMPLITUDES, TESTS
+from hexapilot.simulation import LOOP_DEFAULTS
 
 #: 14 CFR Part 60's transport-delay limits [s]: (category, levels) -> limit (Appendix A
 #: Table A2A and Appendix C Table C2A, test 4.a.2).
@@ -109,7 +110,7 @@ def transport_delay(
     washout=None,
     controller=None,
     amplitudes=None,
-    dt: float = 1e-3,
+    dt: float = LOOP_DEFAULTS["dt"],
     step_time: float = 0.5,
     duration: float = 2.0,
     fraction: float = 0.1,

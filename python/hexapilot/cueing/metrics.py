@@ -21,20 +21,18 @@ units a pilot's threshold gives meaning to.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from hexapilot.cueing.perception import CHANNELS, THRESHOLDS
+from hexapilot.genes import AXES
 
-#: Pose axes of u, in order.
-POSE_AXES = (
-    "x (surge)",
-    "y (sway)",
-    "z (heave)",
-    "theta (pitch)",
-    "phi (roll)",
-    "psi (yaw)",
+#: Pose axes of u (:data:`hexapilot.genes.AXES`), in order, with the motion each is.
+POSE_AXES = tuple(
+    f"{a} ({motion})" for a, motion in zip(AXES, ("surge", "sway", "heave", "pitch", "roll", "yaw"))
 )
 
 
@@ -115,3 +113,32 @@ def cueing_metrics(
     duration = float(t[-1] - t[0]) if t.size > 1 else 0.0
     cost = float(np.mean(rms + false / max(duration, dt))) if ok else float("inf")
     return CueingMetrics(rms, false, corr, used, peak, duration, cost)
+
+
+def metrics_summary(status: str, metrics: CueingMetrics) -> dict[str, Any]:
+    """One run's metrics reduced to plain numbers, the one reduction the reports use: the
+    status, the cost, the RMS perceived error averaged over the channels [thresholds], the
+    false-cue time summed over them [s], the correlation averaged over the channels that have
+    a cue (nan if none), the largest share of a pose range used, the largest peak crank torque
+    [N m], and per channel the RMS error and the false-cue time.
+
+    Parameters
+    ----------
+    status : str
+        The run's status ("ok", "workspace", ...).
+    metrics : CueingMetrics
+        Its metrics (:func:`cueing_metrics`).
+    """
+    m = metrics
+    corr = m.correlation[np.isfinite(m.correlation)]
+    return {
+        "status": status,
+        "cost": float(m.cost),
+        "rms_error": float(np.mean(m.rms_error)),
+        "false_cue_time": float(np.sum(m.false_cue_time)),
+        "correlation": float(np.mean(corr)) if corr.size else math.nan,
+        "workspace_used": float(np.max(m.workspace_used)),
+        "peak_torque": float(np.max(m.peak_torque)),
+        "rms_error_per_channel": [float(v) for v in m.rms_error],
+        "false_cue_time_per_channel": [float(v) for v in m.false_cue_time],
+    }

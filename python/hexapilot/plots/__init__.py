@@ -22,6 +22,7 @@ import numpy as np
 from matplotlib.animation import PillowWriter
 from matplotlib.colors import LogNorm
 
+from hexapilot.genes import AXES
 from hexapilot.io import write_atomic
 
 __all__ = [
@@ -244,12 +245,10 @@ def plot_simulation(res, title: str = ""):
     for i in range(3):
         axes[0, 0].plot(res.t, u[:, i], color=_COLORS[i], label="xyz"[i])
         axes[0, 0].plot(res.t, ud[:, i], "--", color=_COLORS[i], lw=0.8)
-        axes[0, 1].plot(res.t, u[:, 3 + i], color=_COLORS[i], label=("theta", "phi", "psi")[i])
+        axes[0, 1].plot(res.t, u[:, 3 + i], color=_COLORS[i], label=AXES[3 + i])
         axes[0, 1].plot(res.t, ud[:, 3 + i], "--", color=_COLORS[i], lw=0.8)
         axes[1, 0].plot(res.t, 1e3 * e[:, i], color=_COLORS[i], label="e_" + "xyz"[i])
-        axes[1, 1].plot(
-            res.t, e[:, 3 + i], color=_COLORS[i], label="e_" + ("theta", "phi", "psi")[i]
-        )
+        axes[1, 1].plot(res.t, e[:, 3 + i], color=_COLORS[i], label="e_" + AXES[3 + i])
     for n in range(6):
         ax = axes[2, 0] if n < 3 else axes[2, 1]
         ax.plot(res.t, res.tau[:, n], lw=0.9, label=f"tau_{n + 1}")

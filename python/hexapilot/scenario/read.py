@@ -16,6 +16,7 @@ from hexapilot.genes import (
     GENE_KINDS,
     PILOT_BOUNDS,
     admissible,
+    cueing_bounds,
     interval_text,
 )
 from hexapilot.scenario.schema import (
@@ -31,7 +32,6 @@ from hexapilot.scenario.schema import (
     _TUNING,
     BUILTIN_TRAJECTORIES,
     MAX_POPULATION,
-    OPTIMIZERS,
     CueingConfig,
     PilotConfig,
     ScenarioError,
@@ -41,7 +41,10 @@ from hexapilot.scenario.schema import (
     parse_genes,
     read_trajectory_csv,
 )
-from hexapilot.tuning.controller import AGGREGATES, COSTS, default_cost
+from hexapilot.simulation import LOOP_DEFAULTS
+from hexapilot.tuning.controller import COSTS, default_cost
+from hexapilot.tuning.problem import AGGREGATES
+from hexapilot.tuning.settings import OPTIMIZERS
 
 
 def scenario_fields(
@@ -221,11 +224,13 @@ def _read_cueing_motion(c: _Checker, d: dict, cueing: CueingConfig, raw: dict) -
         else:
             aircraft, _, man = m.partition("/")
             spans.append(cueing.duration or MANOEUVRES[man] or AIRCRAFT[aircraft]["takeoff_s"])
-    dt = c.number("dt", d.get("dt", 1e-3), positive=True)
+    dt = c.number("dt", d.get("dt", LOOP_DEFAULTS["dt"]), positive=True)
     if dt > min(spans):
         c.fail("dt", f"the step {dt:g} s is longer than the shortest manoeuvre, {min(spans):g} s")
-    hold = c.boolean("hold", d.get("hold", True))
-    error_bound = c.number("error_bound", d.get("error_bound", 0.5), positive=True)
+    hold = c.boolean("hold", d.get("hold", LOOP_DEFAULTS["hold"]))
+    error_bound = c.number(
+        "error_bound", d.get("error_bound", LOOP_DEFAULTS["error_bound"]), positive=True
+    )
     raw.update(dt=dt, hold=hold, error_bound=error_bound)
     torque_limit = None
     if "torque_limit" in d:
@@ -244,8 +249,6 @@ def _read_cueing_motion(c: _Checker, d: dict, cueing: CueingConfig, raw: dict) -
 
 def _check_cueing_bounds(c: _Checker, cueing: CueingConfig, controller: str, dt: float) -> None:
     """[cueing.genes] and [cueing.bounds] against the documented ranges (the gene named)."""
-    from hexapilot.tuning.cueing import cueing_bounds
-
     try:
         bounds = cueing_bounds(
             cueing.genes, cueing.bounds, controller if cueing.tune_controller else None
@@ -295,13 +298,15 @@ def _read_motion(c: _Checker, d: dict, name: str, base_dir: Path | None, raw: di
         raw["trajectory"] = traj
         default_span = BUILTIN_TRAJECTORIES[traj]
     t_span = c.number("t_span", d["t_span"], positive=True) if "t_span" in d else default_span
-    dt = c.number("dt", d.get("dt", 1e-3), positive=True)
+    dt = c.number("dt", d.get("dt", LOOP_DEFAULTS["dt"]), positive=True)
     if dt > t_span:
         c.fail("dt", f"the step {dt:g} s is longer than t_span = {t_span:g} s")
     if not _multiple_of(t_span, dt):
         c.fail("dt", f"the step {dt:g} s does not divide t_span = {t_span:g} s")
-    hold = c.boolean("hold", d.get("hold", True))
-    error_bound = c.number("error_bound", d.get("error_bound", 0.5), positive=True)
+    hold = c.boolean("hold", d.get("hold", LOOP_DEFAULTS["hold"]))
+    error_bound = c.number(
+        "error_bound", d.get("error_bound", LOOP_DEFAULTS["error_bound"]), positive=True
+    )
     raw.update(t_span=t_span, dt=dt, hold=hold, error_bound=error_bound)
     torque_limit = None
     if "torque_limit" in d:

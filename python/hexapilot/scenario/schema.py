@@ -12,7 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
+from hexapilot import _core
 from hexapilot.genes import (
+    AXES,
     DEFAULT_BOUNDS,
     admissible,
     gene_kind,
@@ -22,8 +24,11 @@ from hexapilot.genes import (
 from hexapilot.tuning.settings import GASettings
 
 #: Built-in desired motions (docs/mechanism.md, "Scenarios"), with their default t_span in s.
-BUILTIN_TRAJECTORIES = {"path1": 4.0, "path2": 4.0, "path3": 4.0, "step": 2.0, "twist": 4.0}
-OPTIMIZERS = ("ga", "cmaes")
+BUILTIN_TRAJECTORIES = {
+    name: _core.trajectory(name).default_t_span
+    for name in ("path1", "path2", "path3", "step", "twist")
+}
+"""The built-in trajectories and their default spans [s] (the core's)."""
 
 MAX_POPULATION = int(os.environ.get("HEXAPILOT_MAX_POPULATION", "100000"))
 """Largest ``tuning.population`` a scenario may ask for (about 1 KB of memory per individual
@@ -31,7 +36,7 @@ and generation in Python, and one simulation each): raise it with the environmen
 HEXAPILOT_MAX_POPULATION."""
 
 #: Names of the six task-space axes with their user units (angles in degrees).
-AXIS_NAMES_DEG = ("x_m", "y_m", "z_m", "theta_deg", "phi_deg", "psi_deg")
+AXIS_NAMES_DEG = tuple(f"{a}_m" for a in AXES[:3]) + tuple(f"{a}_deg" for a in AXES[3:])
 
 
 class ScenarioError(ValueError):
@@ -158,8 +163,8 @@ class PilotConfig:
     """
 
     enabled: bool = False
-    delay: float = 0.2
-    lag: float = 0.1
+    delay: float = _core.Pilot().delay
+    lag: float = _core.Pilot().lag
 
 
 @dataclass(frozen=True)
@@ -254,7 +259,7 @@ def read_trajectory_csv(path: Path, source: str = "") -> tuple[np.ndarray, np.nd
     source : str
         The scenario naming it (for messages).
     """
-    want = ["t", "x", "y", "z", "theta_deg", "phi_deg", "psi_deg"]
+    want = ["t", *AXES[:3], *(f"{a}_deg" for a in AXES[3:])]
     try:
         with open(path, newline="") as f:
             rows = list(csv.reader(line for line in f if not line.startswith("#")))

@@ -22,10 +22,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from hexapilot.cueing.chain import cue, default_washout, workspace_ranges
 from hexapilot.cueing.flight import AIRCRAFT, MANOEUVRES
+from hexapilot.cueing.metrics import metrics_summary
 from hexapilot.cueing.motion import AircraftMotion
 from hexapilot.cueing.perception import CHANNELS
 
@@ -90,10 +89,11 @@ class CueAllRow:
     manoeuvre, platform : str
         The manoeuvre's name and the platform preset's.
     default, tuned : dict
-        Metrics of :func:`~hexapilot.cueing.cue` with the default and the tuned washout:
-        "status", "cost", "rms_error" and "false_cue_time" (per channel of
+        Metrics of :func:`~hexapilot.cueing.cue` with the default and the tuned washout,
+        reduced by :func:`hexapilot.cueing.metrics.metrics_summary`: "status", "cost",
+        "rms_error_per_channel" and "false_cue_time_per_channel" (per channel of
         :data:`~hexapilot.cueing.CHANNELS`, thresholds and s), "workspace_used" (largest
-        share of a pose range, -).
+        share of a pose range, -), and the reductions over the channels.
     tuned_genes : dict
         Gene name -> tuned value (SI units).
     evaluations : int
@@ -140,17 +140,6 @@ class CueAllSummary:
             "platforms": self.platforms,
             "rows": [vars(r) for r in self.rows],
         }
-
-
-def _metrics(r) -> dict[str, Any]:
-    m = r.metrics
-    return {
-        "status": r.status,
-        "cost": float(m.cost),
-        "rms_error": [float(v) for v in m.rms_error],
-        "false_cue_time": [float(v) for v in m.false_cue_time],
-        "workspace_used": float(np.max(m.workspace_used)),
-    }
 
 
 def compare_all(
@@ -249,7 +238,8 @@ def compare_all(
             for label, g in (("default", None), ("tuned", result.best_genes)):
                 w = default_washout(platform) if g is None else problem.washout_for(g)
                 c = None if g is None else problem.controller_for(g)
-                out[label] = _metrics(cue(motion, washout=w, controller=c, **common))
+                r = cue(motion, washout=w, controller=c, **common)
+                out[label] = metrics_summary(r.status, r.metrics)
             rows.append(
                 CueAllRow(
                     manoeuvre=name,
@@ -310,8 +300,8 @@ def csv_rows(summary: CueAllSummary) -> list[list]:
             m = getattr(r, case)
             out.append(
                 [r.manoeuvre, r.platform, case, m["status"], m["cost"]]
-                + m["rms_error"]
-                + m["false_cue_time"]
+                + m["rms_error_per_channel"]
+                + m["false_cue_time_per_channel"]
                 + [m["workspace_used"], r.verdict]
             )
     return out
@@ -366,9 +356,11 @@ def render_markdown(summary: CueAllSummary, figure: str | None = None) -> str:
     for r in summary.rows:
         for i, ch in enumerate(CHANNELS):
             lines.append(
-                f"| {r.manoeuvre} | {r.platform} | {ch} | {_num(r.default['rms_error'][i])} | "
-                f"{_num(r.tuned['rms_error'][i])} | {_num(r.default['false_cue_time'][i])} | "
-                f"{_num(r.tuned['false_cue_time'][i])} |"
+                f"| {r.manoeuvre} | {r.platform} | {ch} | "
+                f"{_num(r.default['rms_error_per_channel'][i])} | "
+                f"{_num(r.tuned['rms_error_per_channel'][i])} | "
+                f"{_num(r.default['false_cue_time_per_channel'][i])} | "
+                f"{_num(r.tuned['false_cue_time_per_channel'][i])} |"
             )
     lines += [
         "",

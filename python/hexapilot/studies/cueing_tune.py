@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from hexapilot.cueing import CHANNELS, AircraftMotion, cue, fly, workspace_ranges
+from hexapilot.cueing.metrics import metrics_summary
 from hexapilot.io import RunFolder, make_meta, write_json, write_markdown
 from hexapilot.scenario import Scenario
 from hexapilot.studies.runs import write_config
@@ -61,7 +62,7 @@ REPORT_METRICS = (
     ("peak_torque", "peak crank torque", "N m"),
 )
 """The report's metrics (key, what, unit), reduced from :class:`~hexapilot.cueing.CueingMetrics`
-by :func:`_reduce`; lower is better for all but the correlation."""
+by :func:`hexapilot.cueing.metrics.metrics_summary`; lower is better for all but the correlation."""
 
 
 def motion_file_name(name: str) -> str:
@@ -179,23 +180,6 @@ def verdict(default_cost: float, tuned_cost: float, improvement: float = IMPROVE
     return "yes" if tuned_cost <= (1.0 - improvement) * default_cost else "no"
 
 
-def _reduce(r) -> dict[str, Any]:
-    """The report's metrics (:data:`REPORT_METRICS`) of one cue() result."""
-    m = r.metrics
-    corr = m.correlation[np.isfinite(m.correlation)]
-    return {
-        "status": r.status,
-        "cost": float(m.cost),
-        "rms_error": float(np.mean(m.rms_error)),
-        "false_cue_time": float(np.sum(m.false_cue_time)),
-        "correlation": float(np.mean(corr)) if corr.size else math.nan,
-        "workspace_used": float(np.max(m.workspace_used)),
-        "peak_torque": float(np.max(m.peak_torque)),
-        "rms_error_per_channel": [float(v) for v in m.rms_error],
-        "false_cue_time_per_channel": [float(v) for v in m.false_cue_time],
-    }
-
-
 def compare_cueing(
     problem: CueingProblem,
     tuned_genes: Sequence[float],
@@ -250,7 +234,7 @@ def compare_cueing(
                 controller=problem.controller_for(g),
                 **common,
             )
-            row[label] = _reduce(r)
+            row[label] = metrics_summary(r.status, r.metrics)
         row["verdict"] = verdict(row["default"]["cost"], row["tuned"]["cost"], improvement)
         records.append(row)
     tuned = [r["verdict"] for r in records if r["role"] == "tuned on"]

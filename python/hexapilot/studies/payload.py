@@ -21,7 +21,6 @@ them); :func:`payload_figures` draws it; :func:`payload_table` writes the failur
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -32,7 +31,7 @@ from hexapilot.adaptive import AdaptiveCTC, IntegralCTC, NeuroFuzzy, payload_par
 from hexapilot.controllers import CTC, NCT
 from hexapilot.paper import TABLE_III_CTC as PAPER_CTC
 from hexapilot.paper import TABLE_IV_NCT as PAPER_NCT
-from hexapilot.simulation import simulate, trajectory
+from hexapilot.simulation import map_threads, simulate, trajectory
 
 __all__ = [
     "CONTROLLERS",
@@ -382,8 +381,7 @@ def compare_payloads(
         res = simulate(payload_plant(model, masses[i], cases[c]), ctrls[n], trajs[p])
         return late_error(res), res.status
 
-    with ThreadPoolExecutor(max_workers=max(1, int(threads))) as pool:
-        outcomes = list(pool.map(run, jobs))
+    outcomes = map_threads(run, jobs, max(1, int(threads)))
     late, status = {}, {}
     for (p, c, n, i), (err, st) in zip(jobs, outcomes):
         late.setdefault((p, c, n), np.full(masses.size, np.nan))[i] = err

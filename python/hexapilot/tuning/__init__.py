@@ -71,6 +71,7 @@ _SOURCES = {
     "vary": "hexapilot.tuning.ga",
     # hexapilot.tuning.settings
     "GASettings": "hexapilot.tuning.settings",
+    "OPTIMIZERS": "hexapilot.tuning.settings",
     # hexapilot.tuning.landscape
     "CostLandscape": "hexapilot.tuning.landscape",
     "cost_landscape": "hexapilot.tuning.landscape",

@@ -22,6 +22,7 @@ from hexapilot.controllers import controller_from_genes
 from hexapilot.genes import AUGMENTED, GeneBounds, check_controller, gene_bounds, gene_names
 from hexapilot.paper import ROBUST_MASSES
 from hexapilot.params_io import platform_from_dict, platform_to_dict
+from hexapilot.simulation import LOOP_DEFAULTS
 from hexapilot.tuning.problem import AGGREGATES, aggregate_costs
 
 __all__ = [
@@ -211,10 +212,10 @@ class TuningProblem:
     plant: Any = None
     model: Any = None
     t_span: float | None = None
-    dt: float = 1e-3
+    dt: float = LOOP_DEFAULTS["dt"]
     pilot: Any = None
     start: Any = None
-    hold: bool = True
+    hold: bool = LOOP_DEFAULTS["hold"]
     bounds: Any = None
     cost: str | None = None
     position_weight: float = DEFAULT_POSITION_WEIGHT

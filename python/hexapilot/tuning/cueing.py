@@ -13,9 +13,12 @@ singular pose, diverges, or any washout or controller the core refuses, costs in
 
 Why not :func:`hexapilot.simulate_batch` and its SIMD lanes: those run many gene vectors of a
 controller along *one* reference trajectory, and here every individual's washout makes its own
-reference. Each evaluation is one C++ washout run and one C++ closed loop (both release the
-GIL), run on a pool of threads, then the head's motion, the platform's perception and the
-metrics in NumPy; the aircraft's perception, the resampled motion and the workspace ranges are
+reference. Each evaluation runs the chain of :func:`hexapilot.cueing.cue` itself
+(:func:`~hexapilot.cueing.chain.wash` and :func:`~hexapilot.cueing.chain.follow`: one C++
+washout run and one C++ closed loop, both releasing the GIL, then the head's motion, the
+platform's perception and the metrics in NumPy), on a pool of threads
+(:func:`hexapilot.simulation.map_threads`); the aircraft's side
+(:func:`~hexapilot.cueing.chain.prepare_motion`), the home pose and the workspace ranges are
 computed once per problem.
 
 Search bounds (:data:`hexapilot.genes.CUEING_BOUNDS`, per field of ``ClassicalWashout``; every axis of a
@@ -30,21 +33,18 @@ import hashlib
 import math
 import os
 from collections.abc import Mapping, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
 
 from hexapilot import _core
 from hexapilot.controllers import controller_from_genes
-from hexapilot.cueing.chain import DEFAULT_GAINS, workspace_ranges
-from hexapilot.cueing.head import DEFAULT_HEAD, head_motion
-from hexapilot.cueing.metrics import cueing_metrics
+from hexapilot.cueing.chain import DEFAULT_GAINS, follow, prepare_motion, wash, workspace_ranges
+from hexapilot.cueing.head import DEFAULT_HEAD
 from hexapilot.cueing.motion import AircraftMotion
-from hexapilot.cueing.perception import perceive
 from hexapilot.genes import GeneBounds, check_controller, cueing_bounds
 from hexapilot.params_io import platform_from_dict, platform_to_dict
-from hexapilot.simulation import simulate
+from hexapilot.simulation import LOOP_DEFAULTS, map_threads
 from hexapilot.tuning.problem import AGGREGATES, aggregate_costs
 
 __all__ = [
@@ -68,16 +68,6 @@ def _motion_name(m: AircraftMotion, i: int) -> str:
 def _motion_digest(m: AircraftMotion) -> str:
     data = np.ascontiguousarray(np.column_stack([m.t, m.specific_force, m.angular_velocity]))
     return hashlib.sha256(data.tobytes()).hexdigest()
-
-
-@dataclasses.dataclass
-class _Prepared:
-    """One manoeuvre as every evaluation uses it (computed once)."""
-
-    t: np.ndarray
-    force: np.ndarray
-    rate: np.ndarray
-    perceived: np.ndarray  # (n, 6) the aircraft's, otolith then canal
 
 
 @dataclasses.dataclass
@@ -137,8 +127,8 @@ class CueingProblem:
     controller_genes: Any = None
     tune_controller: bool = False
     bounds: Any = None
-    dt: float = 1e-3
-    hold: bool = True
+    dt: float = LOOP_DEFAULTS["dt"]
+    hold: bool = LOOP_DEFAULTS["hold"]
     head: Any = None
     torque_limit: float | None = None
     aggregate: str = "mean"
@@ -195,11 +185,7 @@ class CueingProblem:
                 )
         self._home = np.asarray(self.platform.home_pose, dtype=float)
         self._ranges = workspace_ranges(self.platform)
-        self._prepared = []
-        for m in self.motions:
-            tk, f, w = m.resample(self.dt)
-            pf, pw = perceive(tk, f, w)
-            self._prepared.append(_Prepared(tk, f, w, np.hstack([pf, pw])))
+        self._prepared = [prepare_motion(m, self.dt) for m in self.motions]
 
     # -- genes ------------------------------------------------------------------------------
     @property
@@ -275,41 +261,32 @@ class CueingProblem:
 
     # -- evaluation -------------------------------------------------------------------------
     def _one(self, genes: np.ndarray, k: int) -> float:
-        """The cost of one gene vector on manoeuvre k: cue()'s computation, aircraft side shared."""
+        """The cost of one gene vector on manoeuvre k: cue()'s chain (:func:`~hexapilot.cueing.
+        chain.wash`, :func:`~hexapilot.cueing.chain.follow`), the aircraft's side, the home pose
+        and the ranges computed once per problem."""
+        p = self._prepared[k]
         try:
             washout = self.washout_for(genes)
             controller = self.controller_for(genes)
-            p = self._prepared[k]
-            wo = _core._washout(
-                washout, self._home, self.platform.gravity, self.dt, p.force, p.rate
-            )
+            wo = wash(p, washout, self.platform, self.dt, self._home)
         except ValueError:
             return math.inf  # a washout or controller the core refuses
-        res = simulate(
+        chain = follow(
+            p,
+            wo,
             self.platform,
             controller,
-            wo["trajectory"],
-            t_span=(p.t.size - 1) * self.dt,
             dt=self.dt,
-            start=(wo["u"][0], np.zeros(6)),
+            head=self.head,
             hold=self.hold,
             torque_limit=self.torque_limit,
+            home=self._home,
+            ranges=self._ranges,
         )
-        if res.status != "ok" or res.t.size != p.t.size:
+        if chain.run.status != "ok" or chain.run.t.size != p.t.size:
             return math.inf
-        f_pl, w_pl = head_motion(self.platform, res.u, res.u_dot, res.u_ddot, self.head)
-        pfs, pws = perceive(res.t, f_pl, w_pl)
-        m = cueing_metrics(
-            res.t,
-            p.perceived,
-            np.hstack([pfs, pws]),
-            res.u,
-            self._home,
-            self._ranges,
-            res.tau,
-            True,
-        )
-        return m.cost if math.isfinite(m.cost) else math.inf
+        cost = chain.metrics.cost
+        return cost if math.isfinite(cost) else math.inf
 
     def evaluate_per_motion(self, genes: np.ndarray) -> np.ndarray:
         """Cost of each gene vector on each manoeuvre, (N, M); inf for a failed run.
@@ -322,13 +299,9 @@ class CueingProblem:
         genes = self.bounds.check(genes)
         jobs = [(i, k) for i in range(len(genes)) for k in range(len(self._prepared))]
         out = np.full((len(genes), len(self._prepared)), math.inf)
-        workers = self.threads or os.cpu_count() or 1
-        if workers <= 1 or len(jobs) <= 1:
-            for i, k in jobs:
-                out[i, k] = self._one(genes[i], k)
-            return out
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            costs = list(pool.map(lambda job: self._one(genes[job[0]], job[1]), jobs))
+        costs = map_threads(
+            lambda job: self._one(genes[job[0]], job[1]), jobs, self.threads or None
+        )
         for (i, k), c in zip(jobs, costs):
             out[i, k] = c
         return out

@@ -1,4 +1,4 @@
-"""Table I's GA settings as a validated record (:class:`GASettings`).
+"""The optimisers' names and Table I's GA settings as a validated record (:class:`GASettings`).
 
 Apart from :mod:`~hexapilot.tuning.ga` so that a scenario's [tuning] table can be read and
 checked without loading DEAP.
@@ -10,7 +10,11 @@ import dataclasses
 
 from hexapilot.paper import TABLE_I
 
-__all__ = ["GASettings"]
+__all__ = ["OPTIMIZERS", "GASettings"]
+
+OPTIMIZERS = ("ga", "cmaes")
+"""The optimisers: the GA of Table I (:func:`~hexapilot.tuning.tune`) and CMA-ES
+(:func:`~hexapilot.tuning.tune_cmaes`)."""
 
 
 @dataclasses.dataclass(frozen=True)

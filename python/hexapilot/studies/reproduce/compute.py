@@ -18,7 +18,7 @@ import numpy as np
 
 from hexapilot._core import Pilot
 from hexapilot.analysis import linearized_gains
-from hexapilot.genes import gene_names
+from hexapilot.genes import BASE_CONTROLLERS, gene_names
 from hexapilot.io import jsonable, read_json, version, write_json
 from hexapilot.paper import PATHS, ROBUST_MASSES, paper_genes
 from hexapilot.scenario import load_scenario
@@ -31,7 +31,7 @@ from hexapilot.tuning.results import read_logbook
 
 __all__ = ["CONTROLLERS", "FIG10_MASSES", "Computation", "compute", "summarize"]
 
-CONTROLLERS = ("ctc", "nct")
+CONTROLLERS = BASE_CONTROLLERS  # the paper's two, tuned on every path
 FIG10_MASSES = ROBUST_MASSES[1:]  # the plants off the nominal 1.5 kg
 LANDSCAPE_AXIS = 2  # z: path 1 moves in z only
 ESTIMATE_TOLERANCE = 0.05  # the mass estimate is "within" the plant's mass at 5 % (issue 11)

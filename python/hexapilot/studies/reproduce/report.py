@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 
+from hexapilot.genes import AXES, BASE_CONTROLLERS
 from hexapilot.io import jsonable
 from hexapilot.paper import PATHS, ROBUST_MASSES
 from hexapilot.studies.payload import CRITERION, LABELS
@@ -103,7 +104,7 @@ def headline(s: dict) -> str:
     r = s["runs"]
     lines = ["headline (max |e| over the run; position m, rotation deg):"]
     for p in PATHS:
-        for c in ("ctc", "nct"):
+        for c in BASE_CONTROLLERS:
             e = r[f"{p}_{c}"]["max_error_all"]
             lines.append(
                 f"  {p} {c}: position {e['position_m']:.3g} m, rotation "
@@ -506,11 +507,7 @@ def _pilot_section(s: dict) -> list[str]:
         "tolerates (hp.delay_margin; NCT at its small-error gains); negative means "
         "unstable with this pilot.\n"
     )
-    L.append(
-        "| gains | "
-        + " | ".join(f"{a} (ms)" for a in ("x", "y", "z", "theta", "phi", "psi"))
-        + " |"
-    )
+    L.append("| gains | " + " | ".join(f"{a} (ms)" for a in AXES) + " |")
     L.append("| --- | " + " | ".join("---:" for _ in range(6)) + " |")
     for k, d in dm.items():
         L.append(f"| {k} | " + " | ".join(f"{x * 1e3:.0f}" for x in d["delay_margin_s"]) + " |")
