@@ -1,7 +1,7 @@
 """Throughput of simulate_batch: the SIMD lanes against the scalar loop, 1 and 2 threads, and
 the portable build (HEXAPILOT_NATIVE=OFF, as a wheel) against the native one, in one run.
 
-The work (issue 12): NCT, path 1, 4 s at 1 ms (4,000 RK4 steps a run), hold, plant = model,
+The work (docs/throughput.md): NCT, path 1, 4 s at 1 ms (4,000 RK4 steps a run), hold, plant = model,
 N runs with gains spread around the defaults. Every configuration is timed once per repeat,
 in an interleaved order, and each ratio is taken within a repeat so that load changing during
 the run affects both sides; the tables give medians over the repeats.

@@ -324,7 +324,7 @@ def main(argv=None) -> int:
         f"| threads = 1 | {med['batch_1'] / (hp_span / DT):.1f} |",
         f"| threads = 2 | {med['batch_2'] / (hp_span / DT):.1f} (per-repeat ratio to 1 thread: x{ratio(rates, 'batch_2', 'batch_1'):.2f}) |",
         "",
-        f"Goals of issue 5: hexapilot >= 100x NumPy: {'met' if r_np >= 100 else 'NOT met'} ({r_np:.0f}x); "
+        f"Goals: hexapilot >= 100x NumPy: {'met' if r_np >= 100 else 'NOT met'} ({r_np:.0f}x); "
         + (
             f">= 8x MuJoCo RK4: {'met' if r_mj >= 8 else 'NOT met'} ({r_mj:.1f}x)."
             if have_mj

@@ -3,7 +3,7 @@
 The full Table I GA is population 100 and 100 generations after the initial one, about
 10,000 cost evaluations (fewer: unchanged clones are not re-evaluated), each a closed-loop run
 of t_span = 4 s at dt = 1 ms (4,000 RK4 steps) through hexapilot.simulate_batch on all cores.
-The issue's goal for one path and one controller: under 90 s.
+The goal for one path and one controller: under 90 s.
 
 Usage::
 
@@ -124,7 +124,7 @@ def main(argv: list[str] | None = None) -> dict:
         f"{args.generations} generations, t_span {t_span} s, dt {args.dt} s, "
         f"threads {figures['threads']}, lanes {args.lanes} ({figures['simd']['lane_isa'] if args.lanes else 'scalar'})"
     )
-    print(f"  wall time        {wall:9.2f} s   (goal for Table I: < 25 s, issue 12)")
+    print(f"  wall time        {wall:9.2f} s   (goal for Table I: < 25 s)")
     print(
         f"  CPU time         {cpu:9.2f} s   ({cpu / wall:.2f} CPU-s per s; on {figures['threads']} free cores: "
         f"about {cpu / figures['threads']:.1f} s)"

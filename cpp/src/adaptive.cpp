@@ -99,12 +99,12 @@ Mat6x10 payload_regressor(const Configuration& config, const Vec6& u_dot, const 
 ControllerSpec controller_spec(const std::string& name) {
   if (name == "ctc" || name == "CTC") return {ControllerKind::ctc, Augmentation::none};
   if (name == "nct" || name == "NCT") return {ControllerKind::nct, Augmentation::none};
-  if (name == "ctc_integral") return {ControllerKind::ctc, Augmentation::integral};
-  if (name == "nct_integral") return {ControllerKind::nct, Augmentation::integral};
+  if (name == "integral_ctc") return {ControllerKind::ctc, Augmentation::integral};
+  if (name == "integral_nct") return {ControllerKind::nct, Augmentation::integral};
   if (name == "adaptive_ctc") return {ControllerKind::ctc, Augmentation::adaptive};
   if (name == "neuro_fuzzy") return {ControllerKind::ctc, Augmentation::neuro_fuzzy};
   throw std::invalid_argument("unknown controller '" + name +
-                              "': expected 'ctc', 'nct', 'ctc_integral', 'nct_integral', 'adaptive_ctc' or "
+                              "': expected 'ctc', 'nct', 'integral_ctc', 'integral_nct', 'adaptive_ctc' or "
                               "'neuro_fuzzy'");
 }
 
@@ -114,7 +114,7 @@ std::string controller_name(const ControllerSpec& spec) {
     case Augmentation::none:
       return base;
     case Augmentation::integral:
-      return base + "_integral";
+      return "integral_" + base;
     case Augmentation::adaptive:
       return spec.kind == ControllerKind::ctc ? "adaptive_ctc" : "adaptive_nct";
     case Augmentation::neuro_fuzzy:

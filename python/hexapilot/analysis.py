@@ -96,7 +96,7 @@ def linearized_gains(genes: Sequence[float], controller: str) -> tuple[np.ndarra
     genes_of = dict(zip(names, g))
     kv = np.array([genes_of[f"kv{n}"] for n in range(1, 7)])
     kp = np.array([genes_of[f"kp{n}"] for n in range(1, 7)])
-    if "delta1" in genes_of:  # NCT's shape genes (nct, nct_integral)
+    if "delta1" in genes_of:  # NCT's shape genes (nct, integral_nct)
         kp *= genes_of["delta1"] ** (genes_of["alpha1"] - 1.0)
         kv *= genes_of["delta2"] ** (genes_of["alpha2"] - 1.0)
     return kp, kv

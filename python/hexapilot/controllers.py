@@ -110,9 +110,9 @@ def _augmented(kind: str, model: Platform, g: np.ndarray):
     from hexapilot import adaptive
 
     kv, kp = g[0:12:2], g[1:12:2]
-    if kind == "ctc_integral":
+    if kind == "integral_ctc":
         return adaptive.IntegralCTC(model, kv, kp, ki=g[12:18])
-    if kind == "nct_integral":
+    if kind == "integral_nct":
         return adaptive.IntegralNCT(model, kv, kp, *g[12:16], ki=g[16:22])
     if kind == "adaptive_ctc":
         return adaptive.AdaptiveCTC(model, kv, kp, *g[12:15])
@@ -125,8 +125,8 @@ def controller_from_genes(kind: str, model: Platform, genes: Sequence[float]):
     Parameters
     ----------
     kind : str
-        A name of :data:`hexapilot.genes.CONTROLLERS`: "ctc", "nct", or "ctc_integral",
-        "nct_integral", "adaptive_ctc", "neuro_fuzzy" (their augmentation's non-gene
+        A name of :data:`hexapilot.genes.CONTROLLERS`: "ctc", "nct", or "integral_ctc",
+        "integral_nct", "adaptive_ctc", "neuro_fuzzy" (their augmentation's non-gene
         parameters at the core's defaults, as in :func:`hexapilot.simulate_batch`).
     model : Platform
         The controller's model (copied).

@@ -23,7 +23,7 @@ rad/s there; the same delta serves all six axes, as in the paper.
 
 The augmented controllers (docs/adaptive.md)
 --------------------------------------------
-``ctc_integral``, ``nct_integral``, ``adaptive_ctc`` and ``neuro_fuzzy`` take their outer loop's
+``integral_ctc``, ``integral_nct``, ``adaptive_ctc`` and ``neuro_fuzzy`` take their outer loop's
 genes (CTC's 12 or NCT's 16), then their augmentation's; the names and the bounds of those are
 the C++ core's (``_core.gene_names``, ``_core.adaptation_gene_bounds``, read at import into
 :data:`DEFAULT_BOUNDS`):
@@ -108,7 +108,7 @@ BASE_CONTROLLERS = CONTROLLERS[:2]
 
 AUGMENTED = CONTROLLERS[2:]
 """The augmented controllers for unknown payloads (docs/adaptive.md, :mod:`hexapilot.adaptive`):
-ctc_integral, nct_integral, adaptive_ctc, neuro_fuzzy."""
+integral_ctc, integral_nct, adaptive_ctc, neuro_fuzzy."""
 
 AXES = ("x", "y", "z", "theta", "phi", "psi")
 """Task-space axes, in the order of u (docs/mechanism.md)."""
@@ -214,7 +214,7 @@ def gene_names(controller: str) -> tuple[str, ...]:
 
     Parameters
     ----------
-    controller : {"ctc", "nct", "ctc_integral", "nct_integral", "adaptive_ctc", "neuro_fuzzy"}
+    controller : {"ctc", "nct", "integral_ctc", "integral_nct", "adaptive_ctc", "neuro_fuzzy"}
         The controller (any case); the augmented ones are docs/adaptive.md's.
 
     Returns

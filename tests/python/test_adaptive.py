@@ -28,8 +28,8 @@ def test_estimates_series_and_kinds(model):
     traj = hp.trajectory("path1")
     cases = [
         (hp.CTC(model, KV, KP), "ctc", 0),
-        (hp.IntegralCTC(model, KV, KP), "ctc_integral", 6),
-        (hp.IntegralNCT(model, KV, KP, 0.91, 1.46, 0.03, 0.3), "nct_integral", 6),
+        (hp.IntegralCTC(model, KV, KP), "integral_ctc", 6),
+        (hp.IntegralNCT(model, KV, KP, 0.91, 1.46, 0.03, 0.3), "integral_nct", 6),
         (hp.AdaptiveCTC(model, KV, KP), "adaptive_ctc", 10),
         (hp.NeuroFuzzy(model, KV, KP), "neuro_fuzzy", 6),
     ]
@@ -107,22 +107,32 @@ def test_batch_bad_gene_names_row(model):
         hp.simulate_batch(model, model, "adaptive_ctc", hp.trajectory("path1"), genes, t_span=0.1)
 
 
-def test_regressor_matches_inverse_dynamics_difference(model):
-    # Two payloads: the difference of their task forces at one state is Y (theta1 - theta2)
-    # (Python surface; the C++ test covers random states).
+def test_the_regressor_binding_shapes_order_and_errors(model):
+    """The regressor's physics (Y theta reproduces the reduced dynamics, linear in the payload,
+    Lagrange's equations of the rigid body) is proven on the core (tests/cpp/test_adaptive.cpp).
+    Through the binding: Y is (6, 10) in the order of payload_parameters (10,) and
+    payload_parameter_names, so that Y (theta1 - theta2) is the difference of two payloads'
+    task forces at one state; a pose outside the workspace and a wrong shape are named."""
     u = np.asarray(model.home_pose) + [0.01, -0.02, 0.01, 0.05, -0.03, 0.1]
     v = np.array([0.1, -0.2, 0.3, 0.5, -0.4, 0.2])
     a = np.array([1.0, -2.0, 0.5, 3.0, 1.0, -1.0])
     p2 = heavy(4.0)
     p2.platform_com = np.array([0.02, -0.01, 0.03])
     Y = hp._core.payload_regressor(model, u, v, a)
+    theta = hp.adaptive.payload_parameters(model)
+    assert Y.shape == (6, 10) and theta.shape == (10,)
+    assert len(hp._core.payload_parameter_names()) == 10
     d1, d2 = model.reduced_dynamics(u, v), p2.reduced_dynamics(u, v)
 
     def f(d):
         return d[0] @ a + d[1]
 
-    dtheta = hp.adaptive.payload_parameters(model) - hp.adaptive.payload_parameters(p2)
+    dtheta = theta - hp.adaptive.payload_parameters(p2)
     np.testing.assert_allclose(Y @ dtheta, f(d1) - f(d2), atol=1e-10)
+    with pytest.raises(hp.WorkspaceError, match="u is outside the workspace"):
+        hp._core.payload_regressor(model, u + [0, 0, 0.3, 0, 0, 0], v, a)
+    with pytest.raises(ValueError):
+        hp._core.payload_regressor(model, u[:5], v, a)
 
 
 def test_lyapunov_function_does_not_grow(model):

@@ -381,7 +381,6 @@ def test_animate_writes_snapshots_and_gif(tmp_path):
 
 
 def test_export_mjcf(tmp_path):
-    pytest.importorskip("hexapilot.mjcf", reason="hexapilot.mjcf (another module) is missing")
     out = tmp_path / "platform.xml"
     assert run_cli("export-mjcf", "--out", out, "--platform-mass", "5") == 0
     text = out.read_text()

@@ -290,15 +290,26 @@ def test_tilt_low_pass_and_rotational_high_pass_against_scipy():
     np.testing.assert_allclose(out["u"][:, 4], phi_hp, atol=2e-3 * np.max(np.abs(phi_hp)))
 
 
-def test_tilt_rate_limit_holds_and_surge_ends_nose_up():
+def test_the_washout_binding_series_shapes_and_units():
+    """The washout's rate limit and its nose-up tilt under a sustained surge are proven on the
+    core (tests/cpp/test_washout.cpp, SustainedSurgeTiltsNoseUpWithinTheRateLimit). Through
+    the binding: one row per input sample for every series, the reference a sampled
+    Trajectory, angles in radians (a limit of 1 deg/s given in rad/s is the rate that holds,
+    and is reached), and the tilt felt at the head as g sin(tilt)."""
     dt = 1e-3
     t = np.arange(0, 12, dt)
-    w = cu.ClassicalWashout()
+    limit = np.radians(1.0)
+    w = cu.ClassicalWashout(tilt_rate_limit=limit)
     f = np.column_stack([3.0 * (t > 0.2), 0 * t, G + 0 * t])
     out = _run_washout(w, f, 0 * f, dt)
-    assert np.max(np.abs(out["tilt_rate"][:, 0])) <= w.tilt_rate_limit * (1 + 1e-12)
-    assert np.max(np.abs(np.diff(out["tilt"][:, 0]))) / dt <= w.tilt_rate_limit * (1 + 1e-9)
-    assert out["u"][-1, 3] < -0.05  # theta < 0 is nose up: the pilot is pressed into the seat
+    assert isinstance(out["trajectory"], hp.Trajectory)
+    for key, cols in (("u", 6), ("u_dot", 6), ("u_ddot", 6), ("force_scaled", 3)):
+        assert out[key].shape == (t.size, cols), key
+    for key in ("tilt", "tilt_rate", "tilt_target"):
+        assert out[key].shape == (t.size, 2), key
+    peak = np.max(np.abs(out["tilt_rate"][:, 0]))
+    assert 0.99 * limit < peak <= limit * (1 + 1e-12)
+    assert out["u"][-1, 3] < 0  # theta < 0 is nose up: the pilot is pressed into the seat
     p = hp.Platform.default()
     fp, _ = cu.head_motion(p, out["u"][-1:], 0 * out["u"][-1:], 0 * out["u"][-1:], [0, 0, 0])
     assert fp[0, 0] == pytest.approx(G * np.sin(-out["u"][-1, 3]))  # the cue felt, g sin(tilt)

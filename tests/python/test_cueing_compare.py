@@ -1,10 +1,11 @@
-"""`hexapilot cue-all` (issue 10): default against tuned per manoeuvre and platform. Short
+"""`hexapilot cue-all`: default against tuned per manoeuvre and platform. Short
 synthetic manoeuvres and tiny GAs through compare_all's arguments; one short JSBSim flight
 for the command."""
 
 import dataclasses
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -43,7 +44,7 @@ def summary():
     )
 
 
-def test_default_cost_is_cues_and_tuned_is_no_worse_or_says_no(summary):
+def test_default_cost_is_cues_and_the_verdict_follows_the_stated_criterion(summary):
     assert [(r.manoeuvre, r.platform) for r in summary.rows] == [
         ("surge", "prototype"),
         ("surge", "full_scale"),
@@ -67,7 +68,11 @@ def test_default_cost_is_cues_and_tuned_is_no_worse_or_says_no(summary):
         tuned = cu.cue(m, washout=cu.ClassicalWashout.from_vector(w), platform=p, dt=DT)
         assert r.tuned["cost"] == pytest.approx(tuned.metrics.cost, rel=1e-12)
         assert r.verdict == verdict(r.default["cost"], r.tuned["cost"])
-        assert r.tuned["cost"] <= r.default["cost"] or r.verdict == "no"
+        # the verdict against the criterion as the report states it to the reader
+        factor = float(re.search(r"at most ([0-9.]+) times the default", summary.criterion)[1])
+        d, t = r.default["cost"], r.tuned["cost"]
+        better = math.isfinite(t) and (math.isinf(d) or t <= factor * d)
+        assert r.verdict == ("yes" if better else "no")
     # the two presets differ (their default washouts and workspaces), so do their defaults
     assert summary.rows[0].default["cost"] != summary.rows[1].default["cost"]
 

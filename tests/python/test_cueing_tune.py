@@ -1,4 +1,4 @@
-"""Tuning the cueing (issue 10): CueingProblem against cue(), failures, bounds, resume, the
+"""Tuning the cueing: CueingProblem against cue(), failures, bounds, resume, the
 cueing scenarios and the report's verdicts. Short synthetic manoeuvres, small populations."""
 
 import json

@@ -1,4 +1,4 @@
-"""The closed loop through the Python API, against closed forms and derivations (issue 3).
+"""The closed loop through the Python API, against closed forms and derivations.
 
 Every expected value below is computed independently of the loop (a linear ODE, a derivation
 from Eq. 24, the work-energy principle, spline error bounds, ...), never copied from a run.
@@ -50,15 +50,9 @@ def on_path(traj):
 #    bound derived from the sampling.
 # --------------------------------------------------------------------------------------------
 
-CASES_EXACT = [
-    ("ctc", "path1"),
-    ("ctc", "path2"),
-    ("ctc", "path3"),
-    ("ctc", "twist"),
-    ("nct", "path1"),
-    ("nct", "path2"),
-    ("nct", "path3"),
-]
+# Paths 1-3 with CTC and NCT are proven on the core (tests/cpp/test_loop.cpp,
+# ExactModelContinuousLawTracksToTruncationLevel); the twist, a rotation, is not.
+CASES_EXACT = [("ctc", "twist")]
 
 
 @pytest.mark.parametrize("kind,path", CASES_EXACT)
@@ -760,7 +754,7 @@ def test_non_sequence_start_names_start(p):
         hp.simulate(p, ctc(p), hp.trajectory("path1"), t_span=0.05, start=5)
 
 
-# --- runs on a snapshot, bounded memory, arguments named (issue 8, defects 2, 4 and 10) ---------
+# --- runs on a snapshot, bounded memory, arguments named -----------------------------------------
 
 
 def _mutate_while(run, target, name, values, settle=0.02):

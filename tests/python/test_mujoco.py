@@ -1,4 +1,4 @@
-"""MuJoCo as an independent physics engine for hexapilot's mechanism (issue 5).
+"""MuJoCo as an independent physics engine for hexapilot's mechanism.
 
 The model comes from hexapilot.mjcf.to_mjcf. MuJoCo knows nothing of the reduction of
 Eq. 24: it simulates 13 bodies in a kinematic tree (24 dofs) with 18 soft equality
@@ -370,8 +370,6 @@ def run_ctc_on_mujoco(model, data, controller, traj, t_span: float):
 
 
 def test_ctc_tracks_path1_on_mujoco_as_on_hexapilot(platform, model, data):
-    if not (hasattr(hp, "CTC") and hasattr(hp, "simulate") and hasattr(hp, "trajectory")):
-        pytest.skip("hp.CTC / hp.simulate / hp.trajectory not available in this build")
     t_span = 1.5
     controller = hp.CTC(platform, PATH1_CTC[0::2], PATH1_CTC[1::2])
     traj = hp.trajectory("path1")

@@ -278,8 +278,6 @@ def numpy_run(params):
 
 
 def test_closed_loop_equals_hexapilot(platform, numpy_run):
-    if not hasattr(hp, "simulate") or not hasattr(hp, "CTC"):
-        pytest.skip("hp.simulate / hp.CTC not available in this build")
     g = np.array(TABLE_III_CTC["path1"])
     res = hp.simulate(
         platform, hp.CTC(platform, g[0::2], g[1::2]), hp.trajectory("path1"), t_span=0.5, hold=True

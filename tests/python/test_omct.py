@@ -1,4 +1,4 @@
-"""The objective motion cueing test and the transport delay (issue 10), against independent
+"""The objective motion cueing test and the transport delay, against independent
 computations: the sinusoid fit against scipy.signal, the washout's command against its own
 transfer functions (scipy.signal.freqresp), the loop against the command, statuses of points
 the platform cannot follow, Part 60's verdicts from the numbers, and the command line."""

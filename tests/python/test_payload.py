@@ -11,7 +11,7 @@ MASSES = np.array([1.5, 3.0, 4.5, 5.0, 8.0])
 
 
 def test_verdict_says_no_for_a_sag_that_is_not_tracking():
-    # The issue's case: NCT "ok" at 5 kg with a 0.12 m error must not read as tracking.
+    # A case seen in a run: NCT "ok" at 5 kg with a 0.12 m error must not read as tracking.
     late = {
         "nct": [1e-4, 1e-3, 0.05, 0.12, 0.3],
         "neuro_fuzzy": [1e-4, 2e-3, 5e-3, 0.02, np.inf],
@@ -52,7 +52,7 @@ def test_compare_payloads_small(tmp_path):
     )
     assert s.late_error[("path1", "centred", "adaptive_ctc")].shape == (2,)
     assert len(s.verdicts) == 3 and all(v.answer in ("yes", "no") for v in s.verdicts)
-    # The adaptive CTC's claim from the issue, with a margin: < 1 mm at 5 kg.
+    # The adaptive CTC's claim (docs/adaptive.md), with a margin: < 1 mm at 5 kg.
     assert s.late_error[("path1", "centred", "adaptive_ctc")][1] < 1e-3
     _t, m = s.mass_estimate["path1"]
     assert abs(m[-1] - 5.0) < 0.05 * 5.0

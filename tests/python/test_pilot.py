@@ -1,4 +1,4 @@
-"""The pilot in the loop (Eqs. 44-45) and the delay margin, through the Python API (issue 3).
+"""The pilot in the loop (Eqs. 44-45) and the delay margin, through the Python API.
 
 H_e(s) = exp(-T s) / (t_lag s + 1) between the real error e = u_d - u and the error the
 controller sees (res.e_pilot, res.e_pilot_dot). The discretisation is that of pilot.hpp and
@@ -31,7 +31,6 @@ def ctc(model, kv, kp):
 # A gentle loop (kv = 10, kp = 25: critically damped at 5 rad/s) whose delay margin (129 ms)
 # survives the pilots used below; path 1 from rest at home gives a real, smooth error.
 GENTLE = (10.0, 25.0)
-FIELDS = ("t", "u", "u_dot", "u_ddot", "u_d", "tau", "beta", "e_pilot", "e_pilot_dot")
 
 
 def run(p, pilot, hold, t_span=1.0, traj="path1", gains=GENTLE, **kw):
@@ -45,36 +44,23 @@ def run(p, pilot, hold, t_span=1.0, traj="path1", gains=GENTLE, **kw):
 # --------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("hold", [True, False])
-def test_zero_pilot_is_exactly_no_pilot(p, hold):
-    """T = 0 and t_lag = 0: H_e = 1, and the discretisation reduces to y = x with the
-    stage's own error at RK4 stages, so every array and scalar is bit-identical (==)."""
-    a = run(p, None, hold)
-    b = run(p, hp.Pilot(delay=0.0, lag=0.0), hold)
-    for f in FIELDS:
-        assert np.array_equal(getattr(a, f), getattr(b, f)), f
-    for f in ("cost", "max_error", "rms_error", "torque_squared", "status"):
-        assert np.array_equal(getattr(a, f), getattr(b, f)), f
-    # Without a pilot the controller sees the real error itself.
-    assert np.array_equal(a.e_pilot, a.e) and np.array_equal(a.e_pilot_dot, a.e_dot)
-
-
-@pytest.mark.parametrize("hold", [True, False])
-def test_pure_delay_shifts_by_exactly_the_delay(p, hold):
-    """T = 50 dt, t_lag = 0: the seen error at sample k is the real error at k - D, and
-    before t = T the delay line holds e(0) (the error taken as constant before the start),
-    whose derivative is 0. Checked exactly (==) on both channels."""
-    D = 50
-    res = run(p, hp.Pilot(delay=D * H, lag=0.0), hold)
-    assert res.ok, res.message
-    e, ed = res.e, res.e_dot
-    assert np.abs(ed[0]).max() > 0.1  # path 1 from rest: a real initial velocity error
-    assert np.array_equal(res.e_pilot[D:], e[:-D])
-    assert np.array_equal(res.e_pilot[:D], np.repeat(e[:1], D, axis=0))
-    assert np.array_equal(res.e_pilot_dot[D:], ed[:-D])
-    assert np.all(res.e_pilot_dot[:D] == 0.0)
-    # And it is really a different run from no pilot (the controller acted on stale errors).
-    assert np.abs(res.u - run(p, None, hold).u).max() > 1e-3
+def test_the_pilot_crosses_the_binding_in_seconds(p):
+    """The pilot block's identities (T = 0, t_lag = 0 is exactly no pilot; a pure delay shifts
+    the seen error by exactly D samples, e(0) held before it) are proven on the core
+    (tests/cpp/test_loop.cpp). Through the binding: the delay is in seconds (the same 50 ms is
+    50 samples at 1 ms and 25 at 2 ms), e_pilot and e_pilot_dot are (n+1, 6) series and, with
+    no pilot, the real error itself; Pilot() is docs/mechanism.md's default pilot."""
+    for dt, D in ((1e-3, 50), (2e-3, 25)):
+        res = hp.simulate(
+            p, ctc(p, *GENTLE), hp.trajectory("path1"), t_span=0.5, dt=dt, pilot=hp.Pilot(0.05, 0.0)
+        )
+        assert res.ok, res.message
+        assert res.e_pilot.shape == res.e_pilot_dot.shape == res.e.shape == (res.t.size, 6)
+        assert np.array_equal(res.e_pilot[D:], res.e[:-D]), dt
+        assert np.array_equal(res.e_pilot[:D], np.repeat(res.e[:1], D, axis=0)), dt
+    bare = run(p, None, True, t_span=0.5)
+    assert np.array_equal(bare.e_pilot, bare.e) and np.array_equal(bare.e_pilot_dot, bare.e_dot)
+    assert (hp.Pilot().delay, hp.Pilot().lag) == (0.2, 0.1)  # T and t_lag of docs/mechanism.md
 
 
 def lag_response(x, t, lag, y0):

@@ -1,36 +1,21 @@
-"""The Platform's Python surface: parameters, kinematics, dynamics and bad input (issue 2).
+"""The Platform's Python surface: parameters, the binding of kinematics and dynamics, bad input.
 
-Checks compare with independent computations: docs/mechanism.md's numbers, finite differences,
-the dense projection of the full model (the paper's Eqs. 21-24 literally), Lagrange's equations
-of the reduced coordinates, energy conservation and virtual work.
+The physics is proven on the core (tests/cpp/test_kinematics.cpp, test_dynamics.cpp) and on the
+full-scale preset (test_presets.py); here the binding: parameters against docs/mechanism.md,
+shapes, the order of q, inputs, copies, TOML and errors that name what is wrong.
 """
 
 import math
 
 import numpy as np
 import pytest
-from physics_checks import free_fall
 
 import hexapilot as hp
-
-RNG = np.random.default_rng(20261214)
 
 
 @pytest.fixture(scope="module")
 def p():
     return hp.Platform.default()
-
-
-def random_poses(p, n, dx=0.04, da=0.15):
-    out = []
-    while len(out) < n:
-        u = p.home_pose + np.r_[RNG.uniform(-dx, dx, 3), RNG.uniform(-da, da, 3)]
-        try:
-            p.inverse_kinematics(u)
-        except hp.WorkspaceError:
-            continue
-        out.append(u)
-    return out
 
 
 # --- parameters -------------------------------------------------------------------------------
@@ -110,122 +95,79 @@ def test_toml_round_trip_and_unknown_keys(tmp_path):
         hp.Platform.from_toml(tmp_path / "neg.toml")
 
 
-# --- kinematics --------------------------------------------------------------------------------
+# --- kinematics and dynamics through the binding ----------------------------------------------
+# The physics (loop closure at random poses, forward kinematics, the Jacobian and the crank
+# Jacobian against finite differences, Mbar against the dense projection, hbar as Lagrange's
+# equations, energy, free motion, virtual work and symmetry) is proven on the core by
+# tests/cpp/test_kinematics.cpp and test_dynamics.cpp, and on the full-scale preset by
+# test_presets.py. What the binding adds is checked here: shapes and dtypes, the order of q
+# (Eq. 9) and of the partitions, the units of docs/mechanism.md, inputs of every sequence type,
+# fresh output arrays, and that two bindings of one quantity agree.
 
 
-def test_home_angles(p):
+def test_home_angles_in_the_order_of_q(p):
+    """q = [u | beta 1..6 | gamma 1..6 | lambda 1..6] in radians: docs/mechanism.md's home angles
+    (in degrees there) land in their slots."""
     q = np.degrees(p.inverse_kinematics(p.home_pose))
     np.testing.assert_allclose(q[6:12], -51.636, atol=1e-3)
     np.testing.assert_allclose(q[12:18], [-68.243, 68.243] * 3, atol=1e-3)
     np.testing.assert_allclose(q[18:24], -69.754, atol=1e-3)
 
 
-def test_loop_closure_and_forward_kinematics(p):
-    for u in random_poses(p, 100):
-        q = p.inverse_kinematics(u)
-        assert np.abs(p.loop_closure(q)).max() < 1e-12
-        np.testing.assert_allclose(p.forward_kinematics(q[6:12]), u, atol=1e-11)
-        # Warm start from a nearby guess converges to the same pose.
-        np.testing.assert_allclose(p.forward_kinematics(q[6:12], guess=u + 0.001), u, atol=1e-11)
+def test_kinematics_shapes_inputs_and_copies(p):
+    u = p.home_pose + np.array([0.01, -0.02, 0.03, 0.05, -0.04, 0.1])
+    q = p.inverse_kinematics(list(u))  # any sequence of six numbers
+    assert q.shape == (24,) and q.dtype == np.float64 and q.flags.c_contiguous
+    np.testing.assert_array_equal(q[:6], u)  # q starts with u itself
+    closure = p.loop_closure(q)
+    assert closure.shape == (18,) and np.abs(closure).max() < 1e-12
+    fk = p.forward_kinematics(tuple(q[6:12]))
+    assert fk.shape == (6,)
+    np.testing.assert_allclose(fk, u, atol=1e-11)
+    np.testing.assert_allclose(p.forward_kinematics(q[6:12], guess=u + 0.001), u, atol=1e-11)
+    q[:] = 0.0  # an output is the caller's own array: the next call is unaffected
+    np.testing.assert_array_equal(p.inverse_kinematics(u)[:6], u)
 
 
-def test_constraint_jacobian_and_partitions(p):
-    h = 1e-6
-    for u in random_poses(p, 5):
-        q = p.inverse_kinematics(u)
-        A = p.constraint_jacobian(q)
-        assert A.shape == (18, 24)
-        fd = np.column_stack(
-            [(p.loop_closure(q + h * e) - p.loop_closure(q - h * e)) / (2 * h) for e in np.eye(24)]
-        )
-        np.testing.assert_allclose(A, fd, atol=1e-8)
-        # Eqs. 19-20 with the partitions: A_u (u), A_v1 (beta), A_v2 (gamma, lambda).
-        A_u, A_v1, A_v2 = A[:, :6], A[:, 6:12], A[:, 12:]
-        u_dot = RNG.uniform(-0.3, 0.3, 6)
-        V_dot = -np.linalg.solve(np.hstack([A_v1, A_v2]), A_u @ u_dot)
-        dq = (p.inverse_kinematics(u + h * u_dot) - p.inverse_kinematics(u - h * u_dot)) / (2 * h)
-        np.testing.assert_allclose(V_dot, dq[6:], atol=1e-7)
-        np.testing.assert_allclose(p.dependent_rates(u, u_dot), V_dot, atol=1e-12)
-        # Eq. 19: from the crank rates back to (u_dot, V2_dot).
-        back = -np.linalg.solve(np.hstack([A_u, A_v2]), A_v1 @ V_dot[:6])
-        np.testing.assert_allclose(back[:6], u_dot, atol=1e-10)
+def test_jacobian_partitions_follow_the_order_of_q(p):
+    """Eq. 20 with A_u = the first six columns of A and V = [beta | gamma | lambda]: the binding's
+    constraint_jacobian, dependent_rates and crank_jacobian describe the same layout."""
+    u = p.home_pose + np.array([-0.02, 0.01, 0.02, -0.05, 0.08, -0.1])
+    u_dot = np.array([0.1, -0.2, 0.15, 0.3, -0.1, 0.2])
+    q = p.inverse_kinematics(u)
+    A = p.constraint_jacobian(q)
+    assert A.shape == (18, 24) and A.dtype == np.float64
+    V_dot = -np.linalg.solve(A[:, 6:], A[:, :6] @ u_dot)
+    rates = p.dependent_rates(u, u_dot)
+    assert rates.shape == (18,)
+    np.testing.assert_allclose(rates, V_dot, atol=1e-12)
+    J = p.crank_jacobian(u)
+    assert J.shape == (6, 6)
+    np.testing.assert_allclose(J @ u_dot, V_dot[:6], atol=1e-12)  # beta_dot = J u_dot
 
 
-# --- dynamics ----------------------------------------------------------------------------------
-
-
-def test_reduced_equals_dense_projection_of_the_full_model(p):
-    for u in random_poses(p, 5):
-        u_dot = RNG.uniform(-0.3, 0.3, 6)
-        q = p.inverse_kinematics(u)
-        A = p.constraint_jacobian(q)
-        Ac = np.vstack([np.eye(6), -np.linalg.solve(A[:, 6:], A[:, :6])])  # A A^c = 0
-        q_dot = Ac @ u_dot
-        M, h, B, Adq = p.full_dynamics(q, q_dot)
-        np.testing.assert_allclose(M, M.T, atol=1e-15)
-        q_ddot0 = np.r_[np.zeros(6), -np.linalg.solve(A[:, 6:], Adq)]
-        Mbar, hbar, Bbar = p.reduced_dynamics(u, u_dot)
-        np.testing.assert_allclose(Mbar, Ac.T @ M @ Ac, rtol=1e-11, atol=1e-14)
-        np.testing.assert_allclose(hbar, Ac.T @ (h + M @ q_ddot0), rtol=1e-10, atol=1e-12)
-        np.testing.assert_allclose(Bbar, Ac.T @ B, atol=1e-12)
-        assert np.all(np.linalg.eigvalsh(Mbar) > 0)
-
-
-def test_hbar_is_lagrange_and_bbar_is_crank_jacobian(p):
-    eps = 1e-6
-    for u in random_poses(p, 4):
-        v = RNG.uniform(-0.3, 0.3, 6)
-        _Mbar, hbar, Bbar = p.reduced_dynamics(u, v)
-        Mdot = np.zeros((6, 6))
-        lag = np.zeros(6)
-        for i, e in enumerate(np.eye(6) * eps):
-            dM = (p.reduced_dynamics(u + e, v)[0] - p.reduced_dynamics(u - e, v)[0]) / (2 * eps)
-            Mdot += dM * v[i]
-            lag[i] = (p.energy(u + e, v)[1] - p.energy(u - e, v)[1]) / (2 * eps) - 0.5 * v @ dM @ v
-        np.testing.assert_allclose(hbar, Mdot @ v + lag, rtol=0, atol=1e-7 * np.abs(hbar).max())
-        J = np.column_stack(
-            [
-                (p.inverse_kinematics(u + e)[6:12] - p.inverse_kinematics(u - e)[6:12]) / (2 * eps)
-                for e in np.eye(6) * eps
-            ]
-        )
-        np.testing.assert_allclose(Bbar, J.T, atol=1e-8)
-        np.testing.assert_allclose(p.crank_jacobian(u), J, atol=1e-8)
-
-
-def test_inverse_forward_energy(p):
-    for u in random_poses(p, 5):
-        v, a = RNG.uniform(-0.3, 0.3, 6), RNG.uniform(-3, 3, 6)
-        tau = p.inverse_dynamics(u, v, a)
-        np.testing.assert_allclose(p.forward_dynamics(u, v, tau), a, atol=1e-10)
-        T, U = p.energy(u, v)
-        Mbar = p.reduced_dynamics(u, v)[0]
-        assert pytest.approx(0.5 * v @ Mbar @ v, rel=1e-13) == T
-        assert U > 0
-
-
-def test_free_motion_conserves_energy(p):
-    u, v = p.home_pose.copy(), np.array([0.001, -0.002, 0.003, 0.01, -0.02, 0.03])
-    T, drift = free_fall(p, u, v)
-    assert T > 0.5 and drift < 1e-6 * T
-
-
-def test_static_torques_virtual_work_and_symmetry(p):
-    tau0 = p.inverse_dynamics(p.home_pose, np.zeros(6), np.zeros(6))
-    np.testing.assert_allclose(tau0, tau0[0], rtol=1e-12)
-    assert np.all(tau0 < 0)
-    # Virtual work: Bbar tau = dU/du, the gradient of the potential through the kinematics.
-    eps = 1e-6
-    gradU = [
-        (p.energy(p.home_pose + e, np.zeros(6))[1] - p.energy(p.home_pose - e, np.zeros(6))[1])
-        / (2 * eps)
-        for e in np.eye(6) * eps
-    ]
-    Bbar = p.reduced_dynamics(p.home_pose, np.zeros(6))[2]
-    np.testing.assert_allclose(Bbar @ tau0, gradU, atol=1e-7)
-    # Vertical load only: at home the total vertical force balances the weight of everything.
-    total = 1.5 + 6 * (0.039 + 0.065)
-    assert gradU[2] < 9.81 * total and gradU[2] > 9.81 * 1.5
+def test_dynamics_shapes_argument_order_and_the_two_models_agree(p):
+    """reduced_dynamics, full_dynamics, inverse/forward dynamics and energy at one pose: their
+    shapes, the order of their arguments (a round trip), and Mbar, Bbar from the full model's
+    layout (one dense projection, so that q's order and the full model's agree)."""
+    u = p.home_pose + np.array([0.015, 0.01, -0.02, 0.04, 0.06, -0.08])
+    v, a = np.array([0.2, -0.1, 0.1, -0.3, 0.2, 0.1]), np.array([1.0, -2.0, 0.5, 2.0, -1.0, 3.0])
+    Mbar, hbar, Bbar = p.reduced_dynamics(u, v)
+    assert Mbar.shape == (6, 6) and hbar.shape == (6,) and Bbar.shape == (6, 6)
+    np.testing.assert_allclose(Bbar, p.crank_jacobian(u).T, atol=1e-12)
+    q = p.inverse_kinematics(u)
+    A = p.constraint_jacobian(q)
+    Ac = np.vstack([np.eye(6), -np.linalg.solve(A[:, 6:], A[:, :6])])  # A Ac = 0
+    M, h, B, Adq = p.full_dynamics(q, Ac @ v)
+    assert M.shape == (24, 24) and h.shape == (24,) and B.shape == (24, 6) and Adq.shape == (18,)
+    np.testing.assert_allclose(Mbar, Ac.T @ M @ Ac, rtol=1e-11, atol=1e-14)
+    np.testing.assert_allclose(Bbar, Ac.T @ B, atol=1e-12)
+    tau = p.inverse_dynamics(u, v, a)
+    assert tau.shape == (6,)
+    np.testing.assert_allclose(p.forward_dynamics(u, v, tau), a, atol=1e-10)
+    T, U = p.energy(u, v)
+    assert isinstance(T, float) and isinstance(U, float)
+    assert pytest.approx(0.5 * v @ Mbar @ v, rel=1e-13) == T
 
 
 # --- bad input ---------------------------------------------------------------------------------
@@ -299,7 +241,7 @@ def test_copies_are_independent():
     assert p.platform_mass == 1.5 and p.copy().platform_mass == 1.5
 
 
-# --- whole parameter sets (issue 8, defect 1) ----------------------------------------------------
+# --- whole parameter sets --------------------------------------------------------------------------
 
 
 def _halved(p):
@@ -370,7 +312,7 @@ def test_scenario_plant_table_is_validated_as_a_whole():
         scenario_from_dict(d)
 
 
-# --- magnitudes and the inertia of a real body (issue 8, defect 10) ------------------------------
+# --- magnitudes and the inertia of a real body ----------------------------------------------------
 
 
 @pytest.mark.parametrize(

@@ -1,10 +1,9 @@
-"""Platform presets (issue 10): "prototype" is the default, "full_scale" a consistently scaled
-rotary 6-RSU, and both pass the same physics checks.
+"""Platform presets: "prototype" is the default, "full_scale" a consistently scaled rotary 6-RSU,
+and the full-scale one passes the physics checks the C++ tests make on the prototype.
 
-The physics checks are the key ones of test_platform.py and test_loop.py, written scale-free
-(poses and tolerances in units of the platform's radius and weight) and run on every preset:
-loop closure and forward kinematics, Mbar against the dense projection and SPD, static
-torques against virtual work, energy in free motion, and closed-loop tracking.
+The checks are written scale-free (poses and tolerances in units of the platform's radius and
+weight): loop closure and forward kinematics, Mbar against the dense projection and SPD,
+static torques against virtual work, energy in free motion, and closed-loop tracking.
 """
 
 import numpy as np
@@ -18,8 +17,10 @@ PRESETS = list(hp.Platform.preset_names)
 SCALE = 4.0  # docs/mechanism.md, "Presets": every length of the prototype x4
 
 
-@pytest.fixture(scope="module", params=PRESETS)
+@pytest.fixture(scope="module", params=["full_scale"])
 def p(request):
+    """The physics below on the full-scale preset: the prototype's (Platform.default()) is proven
+    by the C++ tests (tests/cpp/test_kinematics.cpp, test_dynamics.cpp, test_loop.cpp)."""
     return hp.Platform.preset(request.param)
 
 

@@ -27,7 +27,7 @@ def _row(nct: float, ctc: float, robust: float, status: str = "ok") -> str:
 
 
 def test_a_large_late_error_on_an_ok_run_does_not_track():
-    # the case: 0.12 m of error on path 1 (0.1 m amplitude), status ok, better than CTC
+    # a case seen in a run: 0.12 m of error on path 1 (0.1 m amplitude), status ok, better than CTC
     assert _row(0.12, 0.19, 0.15) == "no"
     assert _row(0.12, 0.19, 0.004) == "no, but robust-tuned NCT does"
     assert _row(0.004, 0.19, 0.15, status="workspace") == "no"

@@ -1,5 +1,5 @@
 """Run folders under hostile use: refused commands change nothing, checkpoints are validated,
-one command at a time per folder, I/O errors are messages (issue 8, defects 3, 5, 6, 7, 9, 10).
+one command at a time per folder, I/O errors are messages.
 
 Every case goes through ``hexapilot.cli.main`` in-process, on tiny runs.
 """
@@ -58,7 +58,7 @@ def edit_checkpoint(out: Path, change) -> None:
     path.write_text(json.dumps(data))
 
 
-# --- defect 3: a refused --resume changes nothing ------------------------------------------------
+# --- a refused --resume changes nothing ---------------------------------------------------------
 
 
 def test_refused_resume_changes_nothing(finished_run, capsys):
@@ -76,7 +76,7 @@ def test_refused_resume_changes_nothing(finished_run, capsys):
     assert json.loads((finished_run / "manifest.json").read_text())["status"] == "complete"
 
 
-# --- defect 5: the checkpoint is validated on --resume ------------------------------------------
+# --- the checkpoint is validated on --resume ----------------------------------------------------
 
 
 def _hof_cost_minus_one(d):
@@ -163,7 +163,7 @@ def test_checkpoint_checks_name_what_is_wrong(finished_run):
             ck.validate_checkpoint(bad, 4, 10, bounds, finished_run)
 
 
-# --- defect 6: one command per run folder ----------------------------------------------------------
+# --- one command per run folder -------------------------------------------------------------------
 
 
 def test_a_second_tune_on_a_locked_folder_is_refused(tmp_path, capsys):
@@ -203,7 +203,7 @@ def test_the_lock_is_held_while_tuning_runs(tmp_path, monkeypatch):
     assert not (tmp_path / ".tune.lock").exists()  # released and removed at the end
 
 
-# --- defect 7: I/O errors are messages, no manifest left at "running" ----------------------------
+# --- I/O errors are messages, no manifest left at "running" -------------------------------------
 
 
 def test_out_naming_a_file_is_a_message(tmp_path, capsys):
@@ -263,7 +263,7 @@ def test_an_unreachable_dask_scheduler_is_a_message(tmp_path, capsys, monkeypatc
     assert not manifest.exists() or json.loads(manifest.read_text())["status"] == "failed"
 
 
-# --- defect 10 (Python parts) ------------------------------------------------------------------
+# --- numbers the options refuse ------------------------------------------------------------------
 
 
 def test_threads_zero_is_refused_before_the_folder_exists(tmp_path, capsys):
@@ -281,7 +281,7 @@ def test_reproduce_refuses_zero_instead_of_replacing_it(tmp_path, capsys, option
     assert not out.exists()
 
 
-# --- defect 9: a resumed reproduce keeps its CMA-ES against GA table -----------------------------
+# --- a resumed reproduce keeps its CMA-ES against GA table --------------------------------------
 
 
 def test_resumed_reproduce_keeps_the_optimizer_comparison(tmp_path):

@@ -1,4 +1,4 @@
-"""Scenario files and gains files: limits, the path's centre, names (issue 8, defects 4, 8, 10).
+"""Scenario files and gains files: limits, the path's centre, names.
 
 Independent checks: the path's centre against the trajectory's closed form (path 1 is
 z = z0 + 0.1 sin(pi t) about the centre), limits against the numbers in the message.
@@ -21,7 +21,7 @@ def run_cli(*argv) -> int:
     return cli.main([str(a) for a in argv])
 
 
-# --- defect 4: a population that would exhaust memory is refused at validation ----------------
+# --- a population that would exhaust memory is refused at validation ---------------------------
 
 
 def test_huge_population_is_refused_naming_the_limit():
@@ -41,7 +41,7 @@ def test_tune_refuses_a_huge_population_before_writing(tmp_path, capsys):
     assert not out.exists()
 
 
-# --- defect 8: the built-in path is built about the path's centre -------------------------------
+# --- the built-in path is built about the path's centre -----------------------------------------
 
 
 def test_path_is_built_about_the_plant_home_by_default():
@@ -109,7 +109,7 @@ def test_robust_aggregate_worst_is_the_tuning_problems():
         TuningProblem(controller="ctc", aggregate="max")
 
 
-# --- defect 10: a partial gains file is a clear error -------------------------------------------
+# --- a partial gains file is a clear error -----------------------------------------------------
 
 
 def test_partial_gains_file_names_the_missing_genes(tmp_path, capsys):

@@ -62,13 +62,6 @@ def comparable(result):
     }
 
 
-def has_loop():
-    return hasattr(hp, "simulate_batch")
-
-
-real = pytest.mark.skipif(not has_loop(), reason="hexapilot.simulate_batch not built yet")
-
-
 # ---------------------------------------------------------------------------- genes, bounds
 
 
@@ -395,7 +388,6 @@ def small_problem(**kw):
     return tn.TuningProblem(**kw)
 
 
-@real
 def test_problem_evaluates_in_one_batch_and_inf_for_failures():
     prob = small_problem(controller="ctc")
     genes = np.array([np.tile([60.0, 900.0], 6), np.tile([1e-3, 1e-3], 6)])
@@ -405,7 +397,6 @@ def test_problem_evaluates_in_one_batch_and_inf_for_failures():
         prob.evaluate(genes[:, :10])
 
 
-@real
 def test_real_ga_improves_and_ignores_thread_count():
     runs = [
         tn.tune(
@@ -424,7 +415,6 @@ def test_real_ga_improves_and_ignores_thread_count():
     assert r.config["problem"]["trajectory"] == {"name": "path1"}
 
 
-@real
 def test_spec_round_trip_gives_the_same_costs():
     prob = small_problem(controller="ctc", plants=tn.mass_variants((1.5, 5.0)), aggregate="mean")
     again = tn.TuningProblem.from_spec(json.loads(json.dumps(prob.to_spec())))
@@ -433,7 +423,6 @@ def test_spec_round_trip_gives_the_same_costs():
     assert again.describe() == prob.describe()
 
 
-@real
 def test_dask_path_equals_local_path():
     distributed = pytest.importorskip("dask.distributed")
     prob = small_problem(controller="nct", threads=1)
@@ -454,7 +443,6 @@ def test_dask_path_equals_local_path():
     assert comparable(r_local) == comparable(r_dask)
 
 
-@real
 def test_robust_cost_is_worst_or_mean_over_plants():
     plants = tn.mass_variants((1.5, 1.8, 5.0))
     genes = np.array([np.tile([60.0, 900.0], 6), np.tile([20.0, 100.0], 6)])
@@ -472,7 +460,6 @@ def test_robust_cost_is_worst_or_mean_over_plants():
     assert np.allclose(worst, each.max(axis=0)) and np.allclose(mean, each.mean(axis=0))
 
 
-@real
 def test_composite_cost_adds_error_and_effort():
     genes = np.array([np.tile([60.0, 900.0], 6)])
     paper = small_problem(controller="ctc").evaluate(genes)
@@ -487,7 +474,6 @@ def test_composite_cost_adds_error_and_effort():
     assert np.allclose(comp, expected) and comp[0] > paper[0]
 
 
-@real
 def test_pilot_aware_tuning_reports_delay_margin(tmp_path):
     prob = small_problem(controller="ctc", pilot=hp.Pilot(delay=0.2, lag=0.1))
     assert prob.bounds.to_dict()["kp1"] == list(tn.PILOT_BOUNDS["kp"])
@@ -503,7 +489,6 @@ def test_interrupt_without_run_dir_saves_nothing():
     assert info.value.run_dir is None and info.value.generation is None
 
 
-@real
 def test_pilot_problem_rejects_unstable_gains_without_simulating():
     prob = small_problem(controller="ctc", pilot={"delay": 0.2, "lag": 0.1})
     assert prob.min_delay_margin == 0.0 and prob.error_bound == tn.PILOT_ERROR_BOUND
@@ -529,7 +514,6 @@ def test_pilot_problem_rejects_unstable_gains_without_simulating():
     assert costs[0] == np.inf and math.isfinite(costs[1])
 
 
-@real
 def test_start_on_the_trajectory_removes_the_initial_error():
     genes = np.array([np.tile([60.0, 900.0], 6)])
     rest = small_problem(controller="ctc").evaluate(genes)

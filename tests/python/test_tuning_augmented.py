@@ -1,4 +1,4 @@
-"""Tuning the augmented controllers (issue 11): their genes, bounds and costs.
+"""Tuning the augmented controllers: their genes, bounds and costs.
 
 The costs of the batch (through TuningProblem) are checked against single runs of
 ``hp.simulate`` with the controller built from the same genes (an independent path: the
@@ -65,13 +65,13 @@ def test_small_ga_on_adaptive_ctc_costs_equal_single_runs():
         assert c == pytest.approx(_single_cost(plant, model, "adaptive_ctc", row, 0.5), rel=1e-10)
 
 
-@pytest.mark.parametrize("controller", ["neuro_fuzzy", "ctc_integral", "nct_integral"])
+@pytest.mark.parametrize("controller", ["neuro_fuzzy", "integral_ctc", "integral_nct"])
 def test_batch_costs_of_the_other_augmented_controllers_equal_single_runs(controller):
     model = hp.Platform.default()
     (plant,) = mass_variants([2.5])
     problem = tn.TuningProblem(controller=controller, plant=plant, model=model, t_span=0.4)
-    g = np.array(paper_genes("nct" if controller == "nct_integral" else "ctc", "path1"))
-    aug = {"neuro_fuzzy": [500.0] * 6, "ctc_integral": [3000.0] * 6, "nct_integral": [500.0] * 6}
+    g = np.array(paper_genes("nct" if controller == "integral_nct" else "ctc", "path1"))
+    aug = {"neuro_fuzzy": [500.0] * 6, "integral_ctc": [3000.0] * 6, "integral_nct": [500.0] * 6}
     genes = np.concatenate([g, aug[controller]])[None, :]
     cost = problem.evaluate(genes)[0]
     assert np.isfinite(cost)
@@ -89,7 +89,7 @@ def test_rows_the_controller_rejects_cost_inf_without_raising():
     p = tn.TuningProblem(controller="adaptive_ctc", t_span=0.2)
     costs = p.evaluate(np.array([np.concatenate([g, [20, 0.5, 0.05]]) for g in (ctc, bad)]))
     assert np.isfinite(costs[0]) and costs[1] == np.inf
-    pi = tn.TuningProblem(controller="ctc_integral", t_span=0.2)
+    pi = tn.TuningProblem(controller="integral_ctc", t_span=0.2)
     ki = np.full(6, 100.0)
     ki_bad = ki.copy()
     ki_bad[2] = 1.01 * ctc[4] * ctc[5]  # ki3 above kv3 kp3
@@ -192,7 +192,7 @@ def test_robust_tuning_defaults_to_a_cost_that_sees_the_sag():
 
 
 def test_adaptive_ctc_learns_a_five_kilogram_payload_on_path1():
-    # Issue 11's measure through Python: Table III path-1 gains, 1.5 kg model, 5 kg plant:
+    # The adaptive CTC's claim (docs/adaptive.md) through Python: Table III path-1 gains, 1.5 kg model, 5 kg plant:
     # late error (last quarter) below 1 mm and the mass estimate within 5 % at the end; CTC on
     # the same plant sags by more than 5 mm.
     from hexapilot.studies.payload import payload_plant

@@ -79,7 +79,7 @@ inline Vec6 legs_part(const ReducedDynamics& dyn, const Vec6& a) {
   return (dyn.Mbar - dyn.M_p) * a + (dyn.hbar - dyn.h_p);
 }
 
-// A controller's name ("ctc", "nct", "ctc_integral", "nct_integral", "adaptive_ctc",
+// A controller's name ("ctc", "nct", "integral_ctc", "integral_nct", "adaptive_ctc",
 // "neuro_fuzzy") <-> its outer loop and augmentation. Throws std::invalid_argument otherwise.
 struct ControllerSpec {
   ControllerKind kind = ControllerKind::ctc;

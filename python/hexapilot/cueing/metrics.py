@@ -15,7 +15,7 @@ the platform's perceived series and theta the thresholds:
 - peak_torque: per actuator, max |tau| [N m]
 
 cost = mean over the six channels of (rms_error + false_cue_time / duration), inf if the run
-failed. Lower is better; it is a cost for tuning the washout (issue 10), and every term is in
+failed. Lower is better; it is the cost a tuning of the washout minimises, and every term is in
 units a pilot's threshold gives meaning to.
 """
 

@@ -1,4 +1,4 @@
-"""Unknown payloads: the paper's Fig. 9 on our mechanism and the payload sweep (issue 11).
+"""Unknown payloads: the paper's Fig. 9 on our mechanism and the payload sweep (docs/adaptive.md).
 
 Compute, then render: :func:`compare_payloads` runs everything and returns a
 :class:`PayloadComparison` of numbers (with the verdicts on the paper's claims computed from
@@ -45,11 +45,11 @@ __all__ = [
     "payload_table",
 ]
 
-CONTROLLERS = ("ctc", "nct", "ctc_integral", "adaptive_ctc", "neuro_fuzzy")
+CONTROLLERS = ("ctc", "nct", "integral_ctc", "adaptive_ctc", "neuro_fuzzy")
 LABELS = {
     "ctc": "CTC",
     "nct": "NCT",
-    "ctc_integral": "integral CTC",
+    "integral_ctc": "integral CTC",
     "adaptive_ctc": "adaptive CTC",
     "neuro_fuzzy": "neuro-fuzzy",
 }
@@ -114,7 +114,7 @@ def _controller(name: str, model):
         return CTC(model, kv, kp)
     if name == "nct":
         return NCT.from_genes(model, PAPER_NCT["path1"])
-    if name == "ctc_integral":
+    if name == "integral_ctc":
         return IntegralCTC(model, kv, kp)
     if name == "adaptive_ctc":
         return AdaptiveCTC(model, kv, kp)

@@ -136,7 +136,7 @@ class TuningProblem:
     ----------
     controller : str
         A name of :data:`hexapilot.genes.CONTROLLERS`: "ctc", "nct", or an augmented
-        controller ("ctc_integral", "nct_integral", "adaptive_ctc", "neuro_fuzzy": their
+        controller ("integral_ctc", "integral_nct", "adaptive_ctc", "neuro_fuzzy": their
         gains and adaptation rates are genes, docs/adaptive.md; bounds
         :func:`hexapilot.genes.default_bounds`). A gene row the controller rejects
         (ki >= kv kp, kv^2 < 4 kp for the adaptive law) costs inf without being simulated.

@@ -34,7 +34,8 @@ __all__ = ["CONTROLLERS", "FIG10_MASSES", "Computation", "compute", "summarize"]
 CONTROLLERS = BASE_CONTROLLERS  # the paper's two, tuned on every path
 FIG10_MASSES = ROBUST_MASSES[1:]  # the plants off the nominal 1.5 kg
 LANDSCAPE_AXIS = 2  # z: path 1 moves in z only
-ESTIMATE_TOLERANCE = 0.05  # the mass estimate is "within" the plant's mass at 5 % (issue 11)
+# The mass estimate is "within" the plant's mass at 5 % (docs/adaptive.md).
+ESTIMATE_TOLERANCE = 0.05
 
 
 def _scenario(name: str, st: Settings, **overrides):

@@ -37,7 +37,7 @@ ENERGY_TOLERANCE = 1e-3
 """The work-energy balance holds when max |W - dE| / max |dE| is below this."""
 
 ADAPTIVE_LATE_ERROR = 1e-3
-"""[m] Issue 11's measure: the adaptive CTC's late error on the 5 kg plant is below this."""
+"""[m] The adaptive CTC's claim on the 5 kg plant: its late error is below this."""
 
 
 def tracks(rec: dict) -> tuple[bool, float]:
@@ -310,7 +310,7 @@ def _payload_claims(s: dict) -> list[str]:
     ok = late < ADAPTIVE_LATE_ERROR and rel <= a["tolerance"]
     L.append(
         f"| Adaptive CTC on the {a['plant_mass_kg']:g} kg plant, path 1 (not in the paper; "
-        f"issue 11) | - | late error {late:.2g} m; mass estimate "
+        "docs/adaptive.md) | - | late error {late:.2g} m; mass estimate "
         f"{_num(a['mass_estimate_final_kg']):.4g} kg at the end ({rel:.1%} off), within "
         f"{a['tolerance']:.0%} from t = {_num(a['within_tolerance_from_s']):.2f} s | late error "
         f"< {ADAPTIVE_LATE_ERROR:g} m and the final mass estimate within {a['tolerance']:.0%} "
