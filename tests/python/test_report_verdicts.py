@@ -74,6 +74,7 @@ def _payload(late: float, rel: float, holds: bool = True) -> dict:
 def test_payload_verdicts_follow_the_numbers():
     verdict, adaptive = report._payload_claims(_payload(1e-6, 0.001))
     assert verdict.split(" | ")[-2] == "yes" and adaptive.split(" | ")[-2] == "yes"
+    assert "late error 1e-06 m" in adaptive and "{" not in adaptive  # the numbers are written
     verdict, adaptive = report._payload_claims(_payload(2e-3, 0.001, holds=False))
     assert verdict.split(" | ")[-2] == "no" and adaptive.split(" | ")[-2] == "no"
     _, adaptive = report._payload_claims(_payload(1e-6, 0.08))

@@ -220,8 +220,15 @@ def test_out_naming_a_file_is_a_message(tmp_path, capsys):
 
 
 def test_unwritable_parent_is_a_message(tmp_path, capsys):
+    """A parent folder the command may not create is a message (exit 2), not a traceback: a
+    read-only folder, or for root (whom permission bits do not stop) a folder in sysfs."""
     if os.geteuid() == 0:
-        pytest.skip("root writes anywhere")
+        parent = Path("/sys/hexapilot-unwritable")
+        assert run_cli("tune", *TINY, "--generations", "0", "--out", parent / "x" / "t") == 2
+        err = capsys.readouterr().err
+        assert "cannot write the output folder" in err and "Traceback" not in err
+        assert not parent.exists()
+        return
     parent = tmp_path / "ro"
     parent.mkdir()
     parent.chmod(0o500)

@@ -310,7 +310,7 @@ def _payload_claims(s: dict) -> list[str]:
     ok = late < ADAPTIVE_LATE_ERROR and rel <= a["tolerance"]
     L.append(
         f"| Adaptive CTC on the {a['plant_mass_kg']:g} kg plant, path 1 (not in the paper; "
-        "docs/adaptive.md) | - | late error {late:.2g} m; mass estimate "
+        f"docs/adaptive.md) | - | late error {late:.2g} m; mass estimate "
         f"{_num(a['mass_estimate_final_kg']):.4g} kg at the end ({rel:.1%} off), within "
         f"{a['tolerance']:.0%} from t = {_num(a['within_tolerance_from_s']):.2f} s | late error "
         f"< {ADAPTIVE_LATE_ERROR:g} m and the final mass estimate within {a['tolerance']:.0%} "
