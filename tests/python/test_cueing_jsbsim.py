@@ -104,18 +104,26 @@ def preset_ranges():
     return {n: cu.workspace_ranges(hp.Platform.preset(n)) for n in hp.Platform.preset_names}
 
 
+@pytest.fixture(scope="module")
+def shipped(tmp_path_factory):
+    """Every shipped manoeuvre, flown once for the module."""
+    import contextlib
+
+    with contextlib.chdir(tmp_path_factory.mktemp("jsbsim")):
+        return {(a, m): cu.fly(a, m) for a in cu.AIRCRAFT for m in cu.MANOEUVRES}
+
+
 @pytest.mark.parametrize("preset", ["prototype", "full_scale"])
 @pytest.mark.parametrize("aircraft", sorted(cu.AIRCRAFT))
 @pytest.mark.parametrize("manoeuvre", list(cu.MANOEUVRES))
 def test_default_washout_keeps_every_shipped_manoeuvre_in_the_workspace(
-    preset, aircraft, manoeuvre, preset_ranges, tmp_path, monkeypatch
+    preset, aircraft, manoeuvre, preset_ranges, shipped
 ):
     """On both presets, with each preset's default washout (cue picks it by the platform)."""
     import hexapilot as hp
 
-    monkeypatch.chdir(tmp_path)
     platform = hp.Platform.preset(preset)
-    r = cu.cue(cu.fly(aircraft, manoeuvre), platform=platform, ranges=preset_ranges[preset])
+    r = cu.cue(shipped[(aircraft, manoeuvre)], platform=platform, ranges=preset_ranges[preset])
     assert r.status == "ok", r.message
     assert np.all(r.metrics.workspace_used < 0.8), r.metrics.workspace_used
     assert r.settings["washout"] == dict(

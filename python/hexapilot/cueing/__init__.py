@@ -12,7 +12,7 @@ from hexapilot.cueing.chain import (  # noqa: F401
     workspace_ranges,
 )
 from hexapilot.cueing.delay import PART60_TRANSPORT_DELAY, DelayResult, transport_delay  # noqa: F401
-from hexapilot.cueing.flight import AIRCRAFT, MANOEUVRES, fly  # noqa: F401
+from hexapilot.cueing.flight import AIRCRAFT, MANOEUVRES, FlightLog, fly, fly_logged  # noqa: F401
 from hexapilot.cueing.frames import body_to_pilot  # noqa: F401
 from hexapilot.cueing.head import DEFAULT_HEAD, head_motion  # noqa: F401
 from hexapilot.cueing.metrics import CueingMetrics  # noqa: F401
