@@ -4,7 +4,8 @@ Each manoeuvre starts from a trim (``FGFDMExec.do_trim``: 1 = full trim in fligh
 ground) and is then flown by a pilot written here (:class:`_Pilot`): feedback laws on what a
 pilot or an autopilot reads (bank, rates, altitude, vertical speed, load factor, sideslip),
 towards the targets stated in :data:`DOUBLET`, :data:`TURN`, :data:`TAKEOFF`,
-:data:`TOUCHDOWN` and per aircraft in :data:`AIRCRAFT` (docs/cueing.md, "The manoeuvres").
+:data:`TOUCHDOWN` and per aircraft in :data:`AIRCRAFT` (docs/cueing.md, "The manoeuvres and
+their targets", and "The pilot's laws" for the laws and gains).
 Neither aircraft file ships an autopilot: the f16 folder holds the fly-by-wire flight
 controls (stick commands roll rate and pitch rate or g, the rudder loop damps yaw rate and
 lateral load) and the pushback and hook systems; the 737 holds direct surfaces and a yaw
