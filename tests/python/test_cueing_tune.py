@@ -1,8 +1,9 @@
-"""Tuning the cueing (issue 10): CueingProblem against cue(), failures, bounds, resume, the
+"""Tuning the cueing: CueingProblem against cue(), failures, bounds, resume, the
 cueing scenarios and the report's verdicts. Short synthetic manoeuvres, small populations."""
 
 import json
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -10,9 +11,10 @@ import pytest
 from hexapilot import cueing as cu
 from hexapilot import scenario, tuning
 from hexapilot.cli import main
+from hexapilot.genes import cueing_bounds
 from hexapilot.scenario import ScenarioError
-from hexapilot.tuning.cueing import CueingProblem, cueing_bounds
-from hexapilot.tuning.cueing_command import compare_cueing, render_cueing_report, verdict
+from hexapilot.studies.cueing_tune import compare_cueing, render_cueing_report, verdict
+from hexapilot.tuning.cueing import CueingProblem
 
 DT = 2e-3
 GENES = ["hp_frequency_x", "hp_break_x", "force_scale_x", "tilt_frequency", "rot_frequency_roll"]
@@ -35,7 +37,8 @@ def _motion(kind="surge", duration=2.0):
 
 
 def test_cost_equals_cue_cost():
-    """The problem's cost (shared aircraft side, threads) equals cue()'s for the same washout."""
+    """The problem's cost (shared aircraft side, threads) is cue()'s for the same washout, to the
+    bit: one chain (cueing.chain.wash and follow), its per-problem caches change nothing."""
     ms = {"surge": _motion("surge"), "sway": _motion("sway")}
     pr = CueingProblem(ms, genes=GENES, dt=DT, threads=2)
     rng = np.random.default_rng(4)
@@ -49,7 +52,7 @@ def test_cost_equals_cue_cost():
         for k, m in enumerate(ms.values()):
             r = cu.cue(m, washout=cu.ClassicalWashout.from_vector(vec), dt=DT)
             assert r.ok
-            assert per[i, k] == pytest.approx(r.metrics.cost, rel=1e-12)
+            assert per[i, k] == r.metrics.cost
     assert np.allclose(pr.evaluate(genes), per.mean(axis=1), rtol=1e-14)
     worst = CueingProblem(ms, genes=GENES, dt=DT, aggregate="worst", threads=1)
     assert np.allclose(worst.evaluate(genes), per.max(axis=1), rtol=1e-12)
@@ -244,7 +247,8 @@ def test_spec_crosses_process_boundaries():
     )
     costs = pr.evaluate(genes)
     assert np.isfinite(costs[0])
-    assert np.array_equal(_evaluate_chunk(spec, genes), costs)
+    kind = pickle.loads(pickle.dumps(CueingProblem))  # the class travels by reference
+    assert np.array_equal(_evaluate_chunk(kind, spec, genes), costs)
     assert CueingProblem.from_spec(spec).describe() == pr.describe()
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from hexapilot.reproduce import report
+from hexapilot.studies.reproduce import report
 
 
 def _rec(late: float, status: str = "ok") -> dict:
@@ -27,7 +27,7 @@ def _row(nct: float, ctc: float, robust: float, status: str = "ok") -> str:
 
 
 def test_a_large_late_error_on_an_ok_run_does_not_track():
-    # the case: 0.12 m of error on path 1 (0.1 m amplitude), status ok, better than CTC
+    # a case seen in a run: 0.12 m of error on path 1 (0.1 m amplitude), status ok, better than CTC
     assert _row(0.12, 0.19, 0.15) == "no"
     assert _row(0.12, 0.19, 0.004) == "no, but robust-tuned NCT does"
     assert _row(0.004, 0.19, 0.15, status="workspace") == "no"
@@ -74,6 +74,7 @@ def _payload(late: float, rel: float, holds: bool = True) -> dict:
 def test_payload_verdicts_follow_the_numbers():
     verdict, adaptive = report._payload_claims(_payload(1e-6, 0.001))
     assert verdict.split(" | ")[-2] == "yes" and adaptive.split(" | ")[-2] == "yes"
+    assert "late error 1e-06 m" in adaptive and "{" not in adaptive  # the numbers are written
     verdict, adaptive = report._payload_claims(_payload(2e-3, 0.001, holds=False))
     assert verdict.split(" | ")[-2] == "no" and adaptive.split(" | ")[-2] == "no"
     _, adaptive = report._payload_claims(_payload(1e-6, 0.08))

@@ -16,25 +16,26 @@ from typing import Any
 
 import numpy as np
 
-import hexapilot as hp
-from hexapilot import payload as _payload
-from hexapilot import runs as _sim
+from hexapilot._core import Pilot
 from hexapilot.analysis import linearized_gains
-from hexapilot.genes import gene_names
+from hexapilot.genes import BASE_CONTROLLERS, gene_names
 from hexapilot.io import jsonable, read_json, version, write_json
 from hexapilot.paper import PATHS, ROBUST_MASSES, paper_genes
-from hexapilot.reproduce.settings import Settings
 from hexapilot.scenario import load_scenario
-from hexapilot.tuning import command as _tuning
+from hexapilot.studies import payload as _payload
+from hexapilot.studies import runs as _sim
+from hexapilot.studies import tune as _tuning
+from hexapilot.studies.reproduce.settings import Settings
 from hexapilot.tuning import comparison_table, cost_landscape
 from hexapilot.tuning.results import read_logbook
 
 __all__ = ["CONTROLLERS", "FIG10_MASSES", "Computation", "compute", "summarize"]
 
-CONTROLLERS = ("ctc", "nct")
+CONTROLLERS = BASE_CONTROLLERS  # the paper's two, tuned on every path
 FIG10_MASSES = ROBUST_MASSES[1:]  # the plants off the nominal 1.5 kg
 LANDSCAPE_AXIS = 2  # z: path 1 moves in z only
-ESTIMATE_TOLERANCE = 0.05  # the mass estimate is "within" the plant's mass at 5 % (issue 11)
+# The mass estimate is "within" the plant's mass at 5 % (docs/adaptive.md).
+ESTIMATE_TOLERANCE = 0.05
 
 
 def _scenario(name: str, st: Settings, **overrides):
@@ -262,7 +263,7 @@ class Computation:
         The Eq. 39 and composite cost over (kp3, kv3).
     payload : PayloadComparison
         Fig. 9 on our mechanism, the payload sweep and the adaptive CTC's mass estimate
-        (:func:`hexapilot.payload.compare_payloads`, Table III/IV path-1 gains; a few seconds,
+        (:func:`hexapilot.studies.payload.compare_payloads`, Table III/IV path-1 gains; a few seconds,
         the same in ``--quick``).
     """
 
@@ -310,7 +311,7 @@ def compute(run, st: Settings, log) -> Computation:
         Progress lines.
     """
     pilot_cfg = load_scenario("pilot").pilot
-    pilot = hp.Pilot(delay=pilot_cfg.delay, lag=pilot_cfg.lag)
+    pilot = Pilot(delay=pilot_cfg.delay, lag=pilot_cfg.lag)
     scen = {p: _scenario(p, st) for p in PATHS}
     tuned = _tune_all(run, st, log, scen)
     log("simulating the tuned controllers")
