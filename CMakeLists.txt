@@ -22,6 +22,7 @@ find_package(Threads REQUIRED)
 # The core: Eigen and the standard library only, no Python.
 add_library(hexapilot_core STATIC
   cpp/src/params.cpp
+  cpp/src/preset.cpp
   cpp/src/kinematics.cpp
   cpp/src/dynamics.cpp
   cpp/src/trajectory.cpp
@@ -95,7 +96,8 @@ if(HEXAPILOT_TESTS)
     tests/cpp/test_loop.cpp
     tests/cpp/test_lanes.cpp
     tests/cpp/test_washout.cpp
-    tests/cpp/test_adaptive.cpp)
+    tests/cpp/test_adaptive.cpp
+    tests/cpp/test_preset.cpp)
   target_link_libraries(hexapilot_tests PRIVATE hexapilot_core GTest::gtest_main)
   include(GoogleTest)
   gtest_discover_tests(hexapilot_tests DISCOVERY_TIMEOUT 120)

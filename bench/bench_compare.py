@@ -260,7 +260,7 @@ def main(argv=None) -> int:
     batch = 8 if quick else 32
     ctc_span = 0.2 if quick else 2.0
 
-    platform = hp.Platform.default()
+    platform = hp.Platform()
     params = nr.Params.from_platform(platform)
     t_start = time.perf_counter()
     runs, setup = make_runs(platform, params, hp_span, np_span, batch)

@@ -33,7 +33,7 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     motion = cu.fly("737", "turn", duration=duration)
     fly_s = time.perf_counter() - t0
-    platform = hp.Platform.default()
+    platform = hp.Platform()
     ctrl = cu.default_controller(platform)
     washout = cu.ClassicalWashout()
     ranges = cu.workspace_ranges(platform)

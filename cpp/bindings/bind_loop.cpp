@@ -10,6 +10,7 @@
 #include "hexapilot/batch.hpp"
 #include "hexapilot/lanes.hpp"
 #include "hexapilot/loop.hpp"
+#include "hexapilot/preset.hpp"
 
 namespace hexapilot::bindings {
 
@@ -191,7 +192,7 @@ Defaults T = 0.2 s, t_lag = 0.1 s (docs/mechanism.md). See docs/pilot.md for the
       "trajectory",
       [](const std::string& name, const py::object& amplitude, const py::object& frequency,
          const py::object& home) {
-        const Vec6 h = home.is_none() ? Params().home_pose : as_vector<6>(home, "home");
+        const Vec6 h = home.is_none() ? preset("prototype").params.home_pose : as_vector<6>(home, "home");
         std::optional<double> a, w;
         if (!amplitude.is_none()) a = number(amplitude, "amplitude");
         if (!frequency.is_none()) w = number(frequency, "frequency");

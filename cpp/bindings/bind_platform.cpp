@@ -7,6 +7,7 @@
 #include "common.hpp"
 #include "hexapilot/dynamics.hpp"
 #include "hexapilot/kinematics.hpp"
+#include "hexapilot/preset.hpp"
 
 namespace hexapilot::bindings {
 
@@ -43,13 +44,72 @@ py::array vector(const Eigen::MatrixBase<Derived>& v) {
   return a;
 }
 
-// A whole parameter set made into a Platform, or ParameterError naming the field at fault.
-Platform validated(const Params& q) {
+// A whole parameter set (with limits, in a preset's family) made into a Platform, or
+// ParameterError naming the field at fault.
+Platform validated(const Preset& preset, const Params& q, const Limits& limits) {
   try {
-    return Platform(q);
+    return Platform(preset, q, limits);
   } catch (const InvalidParameter& e) {
     raise_parameter(e.what(), e.parameter());
   }
+}
+Platform validated(const Platform& base, const Params& q) {
+  return validated(base.preset(), q, base.limits());
+}
+
+const Preset& preset_or_raise(const std::string& name) {
+  try {
+    return preset(name);
+  } catch (const InvalidParameter& e) {
+    raise_parameter(e.what(), e.parameter());
+  }
+}
+
+// Limits' fields by name, for the dict and TOML readers and the Limits attributes.
+double& limit_field(Limits& l, const std::string& name) {
+  if (name == "crank_angle_min") return l.crank_angle_min;
+  if (name == "crank_angle_max") return l.crank_angle_max;
+  if (name == "crank_rate_max") return l.crank_rate_max;
+  if (name == "torque_max") return l.torque_max;
+  if (name == "rod_angle_max") return l.rod_angle_max;
+  if (name == "park_margin") return l.park_margin;
+  std::string known;
+  for (const std::string& n : limit_names()) known += (known.empty() ? "" : ", ") + n;
+  raise_parameter("unknown platform limit 'limits." + name + "'; known: " + known, "limits." + name);
+}
+double limit_value(const Limits& l, const std::string& name) {
+  return limit_field(const_cast<Limits&>(l), name);
+}
+
+// A platform's limits as Python sees them: the six settable numbers and the park pose they give.
+struct LimitsView {
+  Limits limits;
+  Vec6 park_pose;
+};
+
+// `values` (a Limits or a mapping of limit names to numbers) overlaid on `base`.
+Limits limits_from(const Limits& base, const py::handle& values) {
+  if (py::isinstance<LimitsView>(values)) return py::cast<const LimitsView&>(values).limits;
+  if (!py::isinstance(values, py::module_::import("collections.abc").attr("Mapping")))
+    throw py::type_error("limits must be a Limits or a mapping of limit names to numbers, got " +
+                         std::string(py::str(py::type::of(values).attr("__name__"))));
+  Limits l = base;
+  for (const auto& [key, value] : py::dict(py::reinterpret_borrow<py::object>(values))) {
+    if (!py::isinstance<py::str>(key)) throw py::type_error("limit names must be strings");
+    const std::string name = py::cast<std::string>(key);
+    double& field = limit_field(l, name);
+    double x;
+    try {
+      if (py::isinstance<py::bool_>(value)) throw py::cast_error();
+      x = py::cast<double>(value);
+    } catch (const py::cast_error&) {
+      raise_parameter("platform limit 'limits." + name + "' must be a number, got " +
+                          std::string(py::str(py::type::of(value).attr("__name__"))),
+                      "limits." + name);
+    }
+    field = x;
+  }
+  return l;
 }
 
 // Every parameter's conversion to and from Python, registered with its attribute; the dict and
@@ -81,27 +141,62 @@ void set_field(Params& q, const std::string& name, const py::handle& value) {
   }
 }
 
-// base's parameters with `values` (a mapping of parameter names) overlaid, validated once.
+// base's parameters with `values` (a mapping of parameter names, "preset" and "limits")
+// overlaid, validated once. A "preset" key must name base's preset (a platform's family does not
+// change); from_dict starts from the named preset instead when no base is given.
 Platform merged(const Platform& base, const py::handle& values) {
   if (!py::isinstance(values, py::module_::import("collections.abc").attr("Mapping")))
     throw py::type_error("values must be a mapping of parameter names to values, got " +
                          std::string(py::str(py::type::of(values).attr("__name__"))));
   Params q = base.params();
+  Limits limits = base.limits();
   const py::dict d = py::dict(py::reinterpret_borrow<py::object>(values));
   for (const auto& [key, value] : d) {
     if (!py::isinstance<py::str>(key)) throw py::type_error("parameter names must be strings");
-    set_field(q, py::cast<std::string>(key), value);
+    const std::string name = py::cast<std::string>(key);
+    if (name == "preset") {
+      if (!py::isinstance<py::str>(value) || py::cast<std::string>(value) != base.preset_name())
+        raise_parameter("platform parameter 'preset' is " + std::string(py::repr(value)) +
+                            " but the platform is of preset '" + base.preset_name() +
+                            "': make it with Platform.preset(name) or from_dict without base",
+                        "preset");
+    } else if (name == "limits") {
+      limits = limits_from(limits, value);
+    } else {
+      set_field(q, name, value);
+    }
   }
-  return validated(q);
+  return validated(base.preset(), q, limits);
 }
 
-// All parameters as plain Python values (floats and nested lists), in parameter_names() order.
+// The Platform a dict describes: its "preset" (default "prototype") with the values overlaid.
+Platform from_values(const py::handle& values, const py::object& base) {
+  if (!base.is_none()) return merged(py::cast<const Platform&>(base), values);
+  std::string name = "prototype";
+  if (py::isinstance(values, py::module_::import("collections.abc").attr("Mapping")) &&
+      py::reinterpret_borrow<py::object>(values).contains("preset")) {
+    const py::object v = py::reinterpret_borrow<py::object>(values)["preset"];
+    if (!py::isinstance<py::str>(v))
+      raise_parameter(
+          "platform parameter 'preset' must be a preset's name (a string), got " + std::string(py::repr(v)),
+          "preset");
+    name = py::cast<std::string>(v);
+  }
+  return merged(Platform(preset_or_raise(name)), values);
+}
+
+// All parameters as plain Python values (floats and nested lists): "preset", then
+// parameter_names() in order, then "limits" ({name: float} in limit_names() order).
 py::dict to_dict(const Platform& p) {
   py::dict out;
+  out["preset"] = p.preset_name();
   for (const std::string& name : parameter_names()) {
     const py::object v = fields().at(name).get(p.params());
     out[name.c_str()] = py::isinstance<py::array>(v) ? v.attr("tolist")() : py::float_(v);
   }
+  py::dict limits;
+  for (const std::string& name : limit_names()) limits[name.c_str()] = limit_value(p.limits(), name);
+  out["limits"] = limits;
   return out;
 }
 
@@ -157,7 +252,7 @@ void param(py::class_<Platform>& cls, const char* name, Get get, Set set, const 
       [set, name](Platform& p, const py::object& v) {
         Params q = p.params();
         set(q, v, name);  // TypeError / ValueError naming the attribute
-        p = validated(q);
+        p = validated(p, q);
       },
       doc);
 }
@@ -170,34 +265,106 @@ void set_legs3(std::array<Vec3, kLegs>& dst, const py::handle& v, const char* na
 }  // namespace
 
 void init_platform(py::module_& m) {
-  py::class_<Platform> cls(m, "Platform", R"doc(
-The 6-RSU platform: parameters, kinematics and reduced Lagrangian dynamics.
+  py::class_<LimitsView>(m, "Limits", R"doc(
+A platform's operating limits (docs/mechanism.md, "Limits"), read-only: change them with
+``platform.limits = {"torque_max": 3.0}`` (a mapping overlaid on the current limits, or another
+platform's ``Limits``), validated against the mechanism like every parameter.
 
-Platform() and Platform.default() give the reference mechanism of docs/mechanism.md. Every
-parameter is an attribute; assigning one validates the whole mechanism first and leaves the
-Platform unchanged if the new value is rejected (ValueError naming the field). Array
-attributes are returned read-only: assign a whole new array to change them.
-Units are SI (m, kg, s, rad).)doc");
-  cls.def(py::init<>())
-      .def_static("default", &Platform::reference, "The reference mechanism of docs/mechanism.md.")
-      .def_static(
-          "preset",
-          [](const std::string& name) {
-            try {
-              return validated(preset_params(name));
-            } catch (const InvalidParameter& e) {
-              raise_parameter(e.what(), e.parameter());
-            }
+Attributes
+----------
+crank_angle_min, crank_angle_max : float [rad]
+    The crank angle beta_n's stops (+beta turns the crank tip down; the lower stop is the max).
+crank_rate_max : float [rad/s]
+    Largest |beta_dot_n|.
+torque_max : float [N m]
+    Largest |tau_n|.
+rod_angle_max : float [rad]
+    Largest misalignment of either rod end from its direction at home_pose, measured in the body
+    the joint is fixed to (the crank below, the platform above).
+park_margin : float [rad]
+    The park pose has every crank this far above the lower stop.
+park_pose : ndarray (6,) [m, rad]
+    Derived: forward kinematics with every beta_n = crank_angle_max - park_margin.)doc")
+      .def_property_readonly_static(
+          "names", [](py::object) { return limit_names(); }, "Names of the settable limits, in order.")
+      .def_property_readonly("crank_angle_min", [](const LimitsView& v) { return v.limits.crank_angle_min; })
+      .def_property_readonly("crank_angle_max", [](const LimitsView& v) { return v.limits.crank_angle_max; })
+      .def_property_readonly("crank_rate_max", [](const LimitsView& v) { return v.limits.crank_rate_max; })
+      .def_property_readonly("torque_max", [](const LimitsView& v) { return v.limits.torque_max; })
+      .def_property_readonly("rod_angle_max", [](const LimitsView& v) { return v.limits.rod_angle_max; })
+      .def_property_readonly("park_margin", [](const LimitsView& v) { return v.limits.park_margin; })
+      .def_property_readonly("park_pose", [](const LimitsView& v) { return frozen(vector(v.park_pose)); })
+      .def(
+          "to_dict",
+          [](const LimitsView& v) {
+            py::dict d;
+            for (const std::string& name : limit_names()) d[name.c_str()] = limit_value(v.limits, name);
+            return d;
           },
-          py::arg("name"), R"doc(
-A named mechanism (docs/mechanism.md, "Presets").
+          "The settable limits as {name: float} (SI units), in the order of ``Limits.names``.")
+      .def("__repr__", [](const LimitsView& v) {
+        std::string s = "Limits(";
+        for (const std::string& name : limit_names())
+          s += (s.size() > 7 ? ", " : "") + name + "=" +
+               std::string(py::str(py::float_(limit_value(v.limits, name))));
+        return s + ")";
+      });
+
+  py::class_<LegMargins>(m, "LegMargins", R"doc(
+Each leg's use of its limits at one state (``Platform.leg_margins``): (6,) arrays over the legs
+of fractions of the limit, 0 at home at rest and 1 at the limit.
+
+Attributes
+----------
+crank_angle : ndarray (6,)
+    The share of the travel from the home crank angle to the stop on the side the crank moved to.
+crank_rate : ndarray (6,)
+    |beta_dot| / crank_rate_max.
+rod_angle_crank, rod_angle_platform : ndarray (6,)
+    The lower (crank) and upper (platform) rod end's misalignment / rod_angle_max.
+torque : ndarray (6,)
+    |tau| / torque_max.
+worst : ndarray (6,)
+    Per leg, the largest of the five.)doc")
+      .def_property_readonly("crank_angle", [](const LegMargins& g) { return vector(g.crank_angle); })
+      .def_property_readonly("crank_rate", [](const LegMargins& g) { return vector(g.crank_rate); })
+      .def_property_readonly("rod_angle_crank", [](const LegMargins& g) { return vector(g.rod_angle_crank); })
+      .def_property_readonly("rod_angle_platform",
+                             [](const LegMargins& g) { return vector(g.rod_angle_platform); })
+      .def_property_readonly("torque", [](const LegMargins& g) { return vector(g.torque); })
+      .def_property_readonly("worst", [](const LegMargins& g) { return vector(g.worst()); })
+      .def("__repr__", [](const LegMargins& g) {
+        char buf[120];
+        std::snprintf(buf, sizeof buf, "LegMargins(worst=%.3g on leg %d)", g.worst().maxCoeff(), [&] {
+          int i;
+          g.worst().maxCoeff(&i);
+          return i + 1;
+        }());
+        return std::string(buf);
+      });
+
+  py::class_<Platform> cls(m, "Platform", R"doc(
+The 6-RSU platform: parameters, limits, kinematics and reduced Lagrangian dynamics.
+
+``Platform()`` is the "prototype" preset; ``Platform.preset(name)`` makes any preset
+(docs/mechanism.md). A platform keeps its preset's name (``preset_name``) whatever parameter
+is changed, through copies, dicts and TOML: the preset's washout and controller defaults go
+with it. Every parameter is an attribute; assigning one validates the whole mechanism (with
+its limits) first and leaves the Platform unchanged if the new value is rejected
+(ParameterError, a ValueError naming the field). Array attributes are returned read-only:
+assign a whole new array to change them. Units are SI (m, kg, s, rad).)doc");
+  cls.def(py::init<>(), "The \"prototype\" preset.")
+      .def_static(
+          "preset", [](const std::string& name) { return Platform(preset_or_raise(name)); }, py::arg("name"),
+          R"doc(
+A named platform (docs/mechanism.md, "Presets").
 
 Parameters
 ----------
 name : str
     One of ``Platform.preset_names``: ``"prototype"`` (the paper's reduced-scale mechanism,
-    equal to ``Platform.default()``) or ``"full_scale"`` (a rotary 6-RSU sized to carry a
-    cockpit and a pilot: every length x4, a 750 kg payload).
+    also ``Platform()``) or ``"full_scale"`` (a rotary 6-RSU sized to carry a cockpit and a
+    pilot: every length x4, a 750 kg payload).
 
 Returns
 -------
@@ -210,6 +377,33 @@ ParameterError
       .def_property_readonly_static(
           "preset_names", [](py::object) { return preset_names(); },
           "Names of the presets accepted by :meth:`preset`.")
+      .def_property_readonly("preset_name", &Platform::preset_name,
+                             "The preset this platform was made from (kept when a parameter changes).")
+      .def_property(
+          "limits",
+          [](const Platform& p) {
+            return LimitsView{p.limits(), p.park_pose()};
+          },
+          [](Platform& p, const py::object& v) {
+            p = validated(p.preset(), p.params(), limits_from(p.limits(), v));
+          },
+          "The operating limits (:class:`Limits`); assign a mapping of limit names or a Limits to change "
+          "them.")
+      .def(
+          "leg_margins",
+          [](const Platform& p, const py::object& u, const py::object& tau, const py::object& u_dot) {
+            const Vec6 pose = as_vector<6>(u, "u"), torque = as_vector<6>(tau, "tau");
+            const Vec6 rate = u_dot.is_none() ? Vec6::Zero() : as_vector<6>(u_dot, "u_dot");
+            LegMargins g;
+            WorkspaceFailure f;
+            if (!leg_margins(p, pose, rate, torque, g, &f))
+              raise(errors().workspace, "pose u is outside the workspace: " + f.message());
+            return g;
+          },
+          py::arg("u"), py::arg("tau"), py::arg("u_dot") = py::none(), R"doc(
+Each leg's use of its limits at pose u (6,) [m, rad] with crank torques tau (6,) [N m] and
+velocity u_dot (6,) [m/s, rad/s] (default at rest): a :class:`LegMargins` of fractions of
+``limits`` (1 = at the limit). Raises WorkspaceError outside the workspace.)doc")
       .def(
           "copy", [](const Platform& p) { return Platform(p); }, "An independent copy.")
       .def("__copy__", [](const Platform& p) { return Platform(p); })
@@ -276,20 +470,20 @@ ParameterError
 
   // Whole parameter sets: dicts and TOML files.
   cls.def_static(
-      "from_dict",
-      [](const py::object& values, const py::object& base) {
-        return merged(base.is_none() ? Platform() : py::cast<const Platform&>(base), values);
-      },
+      "from_dict", [](const py::object& values, const py::object& base) { return from_values(values, base); },
       py::arg("values"), py::arg("base") = py::none(), R"doc(
-A Platform: ``base`` (default the reference mechanism) with ``values`` overlaid.
+A Platform: ``base`` (default the preset ``values["preset"]`` names, else "prototype") with
+``values`` overlaid.
 
 Parameters
 ----------
-values : Mapping[str, float or array_like]
+values : Mapping[str, object]
     Parameter names (``Platform.parameter_names``) to values, SI units and shapes of the
-    attributes. Coupled values (every length and the home height, say) are validated together.
+    attributes; ``"preset"``: a preset's name (with ``base``, it must be base's);
+    ``"limits"``: a mapping of limit names (``Limits.names``) to numbers. Coupled values
+    (every length and the home height, say) are validated together.
 base : Platform, optional
-    The parameters not in ``values``; it is not changed.
+    The parameters, limits and preset not in ``values``; it is not changed.
 
 Returns
 -------
@@ -308,8 +502,9 @@ Overlay ``values`` (a mapping of parameter names, as in :meth:`from_dict`) on th
 
 The merged set is validated once, as a whole; on ParameterError the Platform is unchanged.)doc");
   cls.def("to_dict", &to_dict, R"doc(
-All parameters as plain Python values: {name: float or nested list}, SI units, in the order
-of ``Platform.parameter_names``. ``Platform.from_dict(p.to_dict())`` equals ``p``.)doc");
+Everything as plain Python values, SI units: ``"preset"`` (its name), every parameter
+(float or nested list, in the order of ``Platform.parameter_names``), then ``"limits"``
+({name: float}, ``Limits.names``). ``Platform.from_dict(p.to_dict())`` equals ``p``.)doc");
   cls.def(
       "to_toml",
       [](const Platform& p, const py::object& path) {
@@ -321,7 +516,8 @@ of ``Platform.parameter_names``. ``Platform.from_dict(p.to_dict())`` equals ``p`
         return pathlib_path;
       },
       py::arg("path"), R"doc(
-Write all parameters to a TOML file as one ``[platform]`` table (SI units).
+Write the platform to a TOML file as one ``[platform]`` table (:meth:`to_dict`: its preset's
+name, every parameter and a ``[platform.limits]`` table; SI units).
 
 Parameters
 ----------
@@ -343,11 +539,12 @@ pathlib.Path
         if (py::len(keys) != 1 || !data.contains("platform"))
           throw py::value_error(std::string(py::str(path)) + ": expected a single [platform] table, got " +
                                 std::string(py::str(py::module_::import("builtins").attr("sorted")(keys))));
-        return merged(Platform(), data["platform"]);
+        return from_values(data["platform"], py::none());
       },
       py::arg("path"), R"doc(
 A Platform from a TOML file written by :meth:`to_toml` (or any subset of its keys): the
-reference mechanism with the file's ``[platform]`` table overlaid and validated as a whole.
+preset its ``preset`` key names (default "prototype") with the file's ``[platform]`` table
+overlaid and validated as a whole, as :meth:`from_dict` without ``base``.
 
 Parameters
 ----------
@@ -473,10 +670,51 @@ The unreduced model of Eq. 21 in all 24 coordinates: (M (24, 24), h (24,), B (24
 A_dot q_dot (18,)), so that M q_ddot + h = B tau + A^T rho. For checks and inspection.)doc");
   cls.def("__repr__", [](const Platform& p) {
     char buf[200];
-    std::snprintf(buf, sizeof buf, "Platform(platform_mass=%g, crank_length=%g, rod_length=%g, radius=%g)",
-                  p.params().platform_mass, p.params().crank_length, p.params().rod_length, p.radius());
+    std::snprintf(buf, sizeof buf,
+                  "Platform(preset='%s', platform_mass=%g, crank_length=%g, rod_length=%g, radius=%g)",
+                  p.preset_name().c_str(), p.params().platform_mass, p.params().crank_length,
+                  p.params().rod_length, p.radius());
     return std::string(buf);
   });
+}
+
+// After init_cueing: the record's washout is a ClassicalWashout.
+void init_preset(py::module_& m) {
+  py::class_<Preset>(m, "Preset", R"doc(
+A preset's record (docs/mechanism.md, "Presets"): the defaults that go with a named platform.
+``Preset(platform.preset_name)`` looks them up; ``Platform.preset(name)`` makes the platform.
+
+Parameters
+----------
+name : str
+    One of ``Platform.preset_names``.
+
+Attributes
+----------
+name : str
+washout : ClassicalWashout
+    The washout's defaults for this platform (a copy; docs/cueing.md, "Defaults per platform").
+controller : str
+    The kind of the cueing's controller, "ctc" or "nct".
+controller_genes : ndarray (12,) or (16,)
+    Its gains as genes (``hexapilot.gene_names(controller)``); the controller's model is the plant.
+
+Raises
+------
+ParameterError
+    For an unknown name (``.parameter`` is "preset").)doc")
+      .def(py::init([](const std::string& name) { return preset_or_raise(name); }), py::arg("name"))
+      .def_readonly("name", &Preset::name)
+      .def_property_readonly("washout", [](const Preset& r) { return WashoutParams(r.washout); })
+      .def_property_readonly(
+          "controller", [](const Preset& r) { return r.gains.kind == ControllerKind::ctc ? "ctc" : "nct"; })
+      .def_property_readonly("controller_genes",
+                             [](const Preset& r) {
+                               Eigen::VectorXd g(gene_count(r.gains.kind));
+                               genes_from_gains(r.gains, g.data());
+                               return vector(g);
+                             })
+      .def("__repr__", [](const Preset& r) { return "Preset('" + r.name + "')"; });
 }
 
 }  // namespace hexapilot::bindings

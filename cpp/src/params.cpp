@@ -2,11 +2,13 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
 #include "hexapilot/dynamics.hpp"
 #include "hexapilot/kinematics.hpp"
+#include "hexapilot/preset.hpp"
 
 namespace hexapilot {
 
@@ -89,61 +91,6 @@ Params::Params() {
   home_pose << 0.0, 0.0, kHomeHeight, 0.0, 0.0, 0.0;
 }
 
-// docs/mechanism.md, "Presets": the full-scale rotary 6-RSU. The geometry is the prototype's
-// scaled by kFullScale, so its workspace is the prototype's times kFullScale in translation and
-// equal in rotation (inverse kinematics is invariant under a uniform scaling of every length):
-// about +0.44 m of heave from home, the range a cockpit-carrying hexapod offers.
-namespace {
-constexpr double kFullScale = 4.0;                   // geometric scale factor [-]
-constexpr double kFullCrankMass = 12.0;              // steel box arm 100x50x5 mm, 0.72 m (7.9 kg) + hub [kg]
-constexpr double kFullRodMass = 9.0;                 // steel tube 60x4 mm, 1.2 m (6.6 kg) + two rod ends [kg]
-constexpr double kFullPlatformMass = 750.0;          // cockpit shell, seat, pilot, frame: mid of 500-1000 kg
-constexpr double kCockpitSize[3] = {2.0, 1.6, 1.2};  // its inertia as a solid box (x, y, z) [m]
-constexpr double kCockpitComHeight = 0.5;            // its centre of mass above the platform plane [m]
-}  // namespace
-
-Params full_scale_params() {
-  Params p;  // the prototype, then every length scaled
-  for (int n = 0; n < kLegs; ++n) {
-    p.base_joints[n] *= kFullScale;
-    p.platform_joints[n] *= kFullScale;
-  }
-  p.crank_length *= kFullScale;  // 0.72 m
-  p.crank_com *= kFullScale;     // l/2
-  p.rod_length *= kFullScale;    // 1.20 m
-  p.rod_com *= kFullScale;       // l'/2
-  p.home_pose[2] *= kFullScale;  // 1.384 m
-  p.crank_mass = kFullCrankMass;
-  p.rod_mass = kFullRodMass;
-  // Slender links, m l^2 / 12 about the transverse axes (as the prototype's).
-  const double ic = p.crank_mass * p.crank_length * p.crank_length / 12.0;
-  const double ir = p.rod_mass * p.rod_length * p.rod_length / 12.0;
-  p.crank_inertia = Vec3(0.0, ic, ic);
-  p.rod_inertia = Vec3(0.0, ir, ir);
-  // The payload: a solid box m (b^2 + c^2) / 12 about each axis through its centre of mass.
-  const double a = kCockpitSize[0], b = kCockpitSize[1], c = kCockpitSize[2];
-  p.platform_mass = kFullPlatformMass;
-  p.platform_com = Vec3(0.0, 0.0, kCockpitComHeight);
-  p.platform_inertia =
-      Vec3(p.platform_mass * (b * b + c * c) / 12.0, p.platform_mass * (a * a + c * c) / 12.0,
-           p.platform_mass * (a * a + b * b) / 12.0)
-          .asDiagonal();
-  return p;
-}
-
-const std::vector<std::string>& preset_names() {
-  static const std::vector<std::string> names = {"prototype", "full_scale"};
-  return names;
-}
-
-Params preset_params(const std::string& name) {
-  if (name == "prototype") return Params();
-  if (name == "full_scale") return full_scale_params();
-  std::string known;
-  for (const std::string& n : preset_names()) known += (known.empty() ? "" : ", ") + n;
-  throw InvalidParameter("unknown platform preset '" + name + "'; known: " + known, "preset");
-}
-
 const std::vector<std::string>& parameter_names() {
   static const std::vector<std::string> names = {
       "base_joints", "crank_axis_angles", "platform_joints", "crank_length",     "crank_mass",
@@ -159,10 +106,31 @@ double platform_radius(const Params& p) {
   return r / kLegs;
 }
 
-Platform::Platform(const Params& params) : params_(params) { validate_and_precompute(); }
+const std::vector<std::string>& limit_names() {
+  static const std::vector<std::string> names = {"crank_angle_min", "crank_angle_max", "crank_rate_max",
+                                                 "torque_max",      "rod_angle_max",   "park_margin"};
+  return names;
+}
+
+Platform::Platform() : Platform(hexapilot::preset("prototype")) {}
+Platform::Platform(const Preset& preset) : Platform(preset, preset.params, preset.limits) {}
+Platform::Platform(const Preset& preset, const Params& params) : Platform(preset, params, preset.limits) {}
+Platform::Platform(const Preset& preset, const Params& params, const Limits& limits)
+    : preset_(&preset), params_(params), limits_(limits) {
+  validate_and_precompute();
+  validate_limits();
+}
+Platform::Platform(const Params& params) : Platform(hexapilot::preset("prototype"), params) {}
+
+const std::string& Platform::preset_name() const { return preset_->name; }
 
 void Platform::set_params(const Params& params) {
-  Platform candidate(params);  // validates; throws before anything changes
+  Platform candidate(*preset_, params, limits_);  // validates; throws before anything changes
+  *this = candidate;
+}
+
+void Platform::set_limits(const Limits& limits) {
+  Platform candidate(*preset_, params_, limits);
   *this = candidate;
 }
 
@@ -232,6 +200,83 @@ void Platform::validate_and_precompute() {
   const double cb = bbar_condition(*this, dyn.Bbar);
   require(cb <= p.condition_limit, "home_pose",
           "home_pose is a singular configuration: Bbar condition number " + fmt("%.3g", cb));
+}
+
+namespace {
+
+void require_positive(double v, const char* field, const char* unit) {
+  require(std::isfinite(v) && v > 0.0, field,
+          std::string(field) + " must be > 0 " + unit + ", got " + fmt("%g", v));
+}
+
+}  // namespace
+
+// docs/mechanism.md, "Limits": each limit on its own, then against the mechanism at home_pose
+// (the crank angles inside the stops) and at the park pose (forward kinematics must assemble
+// it, inside the rod ends' cone).
+void Platform::validate_limits() {
+  const Limits& l = limits_;
+  require(
+      std::isfinite(l.crank_angle_min) && std::fabs(l.crank_angle_min) <= kPi, "limits.crank_angle_min",
+      "limits.crank_angle_min must be a finite angle in [-pi, pi] rad, got " + fmt("%g", l.crank_angle_min));
+  require(
+      std::isfinite(l.crank_angle_max) && std::fabs(l.crank_angle_max) <= kPi, "limits.crank_angle_max",
+      "limits.crank_angle_max must be a finite angle in [-pi, pi] rad, got " + fmt("%g", l.crank_angle_max));
+  require(l.crank_angle_min < l.crank_angle_max, "limits.crank_angle_max",
+          "limits.crank_angle_max must be above limits.crank_angle_min, got " +
+              fmt("%g <= %g rad", l.crank_angle_max, l.crank_angle_min));
+  require_positive(l.crank_rate_max, "limits.crank_rate_max", "rad/s");
+  require_positive(l.torque_max, "limits.torque_max", "N m");
+  require(std::isfinite(l.rod_angle_max) && l.rod_angle_max > 0.0 && l.rod_angle_max <= kPi,
+          "limits.rod_angle_max",
+          "limits.rod_angle_max must be in (0, pi] rad, got " + fmt("%g", l.rod_angle_max));
+  require(std::isfinite(l.park_margin) && l.park_margin >= 0.0, "limits.park_margin",
+          "limits.park_margin must be >= 0 rad, got " + fmt("%g", l.park_margin));
+
+  // Home: every crank strictly inside the stops; the rod directions there set the rod ends' axes.
+  Configuration home;
+  inverse_kinematics(*this, params_.home_pose, home);  // reachable: validate_and_precompute
+  const double inv_rod = 1.0 / params_.rod_length;
+  for (int n = 0; n < kLegs; ++n) {
+    const LegState& leg = home.legs[n];
+    home_beta_[n] = std::atan2(leg.sb, leg.cb);
+    // The rod in the crank's frame is Rz(gamma) Ry(lambda) e_x; the pin is the crank's axis e_y
+    // made square to it.
+    const Vec3 rod(leg.cg * leg.cl, leg.sg * leg.cl, -leg.sl), y(0.0, 1.0, 0.0);
+    crank_end_pin_[n] = (y - y.dot(rod) * rod).normalized();
+    platform_end_axis_[n] = home.R_p.transpose() * (leg.rod * inv_rod);
+  }
+  const double lo = home_beta_.minCoeff(), hi = home_beta_.maxCoeff();
+  require(lo > l.crank_angle_min, "limits.crank_angle_min",
+          "limits.crank_angle_min must be below every crank angle at home_pose (smallest " +
+              fmt("%g rad), got %g rad", lo, l.crank_angle_min));
+  require(hi < l.crank_angle_max, "limits.crank_angle_max",
+          "limits.crank_angle_max must be above every crank angle at home_pose (largest " +
+              fmt("%g rad), got %g rad", hi, l.crank_angle_max));
+  const double beta_park = l.crank_angle_max - l.park_margin;
+  require(beta_park > hi, "limits.park_margin",
+          "limits.park_margin must leave the park pose below home: crank_angle_max - park_margin = " +
+              fmt("%g rad is not above the largest crank angle at home, %g rad", beta_park, hi));
+
+  // Park: forward kinematics from home to the cranks at beta_park, in steps (each warm-starts
+  // the next, so Newton stays on the assembly mode of home).
+  constexpr int kSteps = 8;
+  Vec6 u = params_.home_pose;
+  for (int k = 1; k <= kSteps; ++k) {
+    const Vec6 beta = home_beta_ + (Vec6::Constant(beta_park) - home_beta_) * (double(k) / kSteps);
+    const ForwardKinematicsResult fk = forward_kinematics(*this, beta, u);
+    require(fk.converged, "limits.park_margin",
+            "the park pose (every crank at crank_angle_max - park_margin = " +
+                fmt("%g rad) cannot be assembled: ", beta_park) + fk.message);
+    u = fk.u;
+  }
+  park_pose_ = u;
+  LegMargins m;
+  leg_margins(*this, park_pose_, Vec6::Zero(), Vec6::Zero(), m);
+  const double rod = std::max(m.rod_angle_crank.maxCoeff(), m.rod_angle_platform.maxCoeff());
+  require(rod <= 1.0, "limits.rod_angle_max",
+          "limits.rod_angle_max must allow the park pose: its rod ends are misaligned by " +
+              fmt("%g rad, limit %g rad", rod * l.rod_angle_max, l.rod_angle_max));
 }
 
 }  // namespace hexapilot

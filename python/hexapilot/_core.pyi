@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['Adaptation', 'ClassicalWashout', 'Controller', 'ForwardKinematicsError', 'ParameterError', 'Pilot', 'Platform', 'SingularConfigurationError', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'cost_weights', 'estimate_count', 'gene_names', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'simd_info', 'trajectory']
+__all__: list[str] = ['Adaptation', 'ClassicalWashout', 'Controller', 'ForwardKinematicsError', 'LegMargins', 'Limits', 'ParameterError', 'Pilot', 'Platform', 'Preset', 'SingularConfigurationError', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'cost_weights', 'estimate_count', 'gene_names', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'simd_info', 'trajectory']
 class WorkspaceError(ValueError):
     """
     A pose outside the workspace: the message names the leg(s) and by how much the loop fails to close.
@@ -23,35 +23,123 @@ class ParameterError(ValueError):
     """
     A refused parameter set: the message says why; .parameter names the parameter at fault ("" where no single one is).
     """
+class Limits:
+    """
+    A platform's operating limits (docs/mechanism.md, "Limits"), read-only: change them with
+    ``platform.limits = {"torque_max": 3.0}`` (a mapping overlaid on the current limits, or another
+    platform's ``Limits``), validated against the mechanism like every parameter.
+    
+    Attributes
+    ----------
+    crank_angle_min, crank_angle_max : float [rad]
+        The crank angle beta_n's stops (+beta turns the crank tip down; the lower stop is the max).
+    crank_rate_max : float [rad/s]
+        Largest |beta_dot_n|.
+    torque_max : float [N m]
+        Largest |tau_n|.
+    rod_angle_max : float [rad]
+        Largest misalignment of either rod end from its direction at home_pose, measured in the body
+        the joint is fixed to (the crank below, the platform above).
+    park_margin : float [rad]
+        The park pose has every crank this far above the lower stop.
+    park_pose : ndarray (6,) [m, rad]
+        Derived: forward kinematics with every beta_n = crank_angle_max - park_margin.
+    """
+    names: typing.ClassVar[list] = ['crank_angle_min', 'crank_angle_max', 'crank_rate_max', 'torque_max', 'rod_angle_max', 'park_margin']
+    def __repr__(self) -> str:
+        ...
+    def to_dict(self) -> dict:
+        """
+        The settable limits as {name: float} (SI units), in the order of ``Limits.names``.
+        """
+    @property
+    def crank_angle_max(self) -> float:
+        ...
+    @property
+    def crank_angle_min(self) -> float:
+        ...
+    @property
+    def crank_rate_max(self) -> float:
+        ...
+    @property
+    def park_margin(self) -> float:
+        ...
+    @property
+    def park_pose(self) -> numpy.ndarray:
+        ...
+    @property
+    def rod_angle_max(self) -> float:
+        ...
+    @property
+    def torque_max(self) -> float:
+        ...
+class LegMargins:
+    """
+    Each leg's use of its limits at one state (``Platform.leg_margins``): (6,) arrays over the legs
+    of fractions of the limit, 0 at home at rest and 1 at the limit.
+    
+    Attributes
+    ----------
+    crank_angle : ndarray (6,)
+        The share of the travel from the home crank angle to the stop on the side the crank moved to.
+    crank_rate : ndarray (6,)
+        |beta_dot| / crank_rate_max.
+    rod_angle_crank, rod_angle_platform : ndarray (6,)
+        The lower (crank) and upper (platform) rod end's misalignment / rod_angle_max.
+    torque : ndarray (6,)
+        |tau| / torque_max.
+    worst : ndarray (6,)
+        Per leg, the largest of the five.
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def crank_angle(self) -> numpy.ndarray:
+        ...
+    @property
+    def crank_rate(self) -> numpy.ndarray:
+        ...
+    @property
+    def rod_angle_crank(self) -> numpy.ndarray:
+        ...
+    @property
+    def rod_angle_platform(self) -> numpy.ndarray:
+        ...
+    @property
+    def torque(self) -> numpy.ndarray:
+        ...
+    @property
+    def worst(self) -> numpy.ndarray:
+        ...
 class Platform:
     """
-    The 6-RSU platform: parameters, kinematics and reduced Lagrangian dynamics.
+    The 6-RSU platform: parameters, limits, kinematics and reduced Lagrangian dynamics.
     
-    Platform() and Platform.default() give the reference mechanism of docs/mechanism.md. Every
-    parameter is an attribute; assigning one validates the whole mechanism first and leaves the
-    Platform unchanged if the new value is rejected (ValueError naming the field). Array
-    attributes are returned read-only: assign a whole new array to change them.
-    Units are SI (m, kg, s, rad).
+    ``Platform()`` is the "prototype" preset; ``Platform.preset(name)`` makes any preset
+    (docs/mechanism.md). A platform keeps its preset's name (``preset_name``) whatever parameter
+    is changed, through copies, dicts and TOML: the preset's washout and controller defaults go
+    with it. Every parameter is an attribute; assigning one validates the whole mechanism (with
+    its limits) first and leaves the Platform unchanged if the new value is rejected
+    (ParameterError, a ValueError naming the field). Array attributes are returned read-only:
+    assign a whole new array to change them. Units are SI (m, kg, s, rad).
     """
     parameter_names: typing.ClassVar[list] = ['base_joints', 'crank_axis_angles', 'platform_joints', 'crank_length', 'crank_mass', 'crank_com', 'crank_inertia', 'rod_length', 'rod_mass', 'rod_com', 'rod_inertia', 'platform_mass', 'platform_com', 'platform_inertia', 'gravity', 'home_pose', 'condition_limit']
     preset_names: typing.ClassVar[list] = ['prototype', 'full_scale']
     @staticmethod
-    def default() -> Platform:
-        """
-        The reference mechanism of docs/mechanism.md.
-        """
-    @staticmethod
     def from_dict(values: typing.Any, base: typing.Any = None) -> Platform:
         """
-        A Platform: ``base`` (default the reference mechanism) with ``values`` overlaid.
+        A Platform: ``base`` (default the preset ``values["preset"]`` names, else "prototype") with
+        ``values`` overlaid.
         
         Parameters
         ----------
-        values : Mapping[str, float or array_like]
+        values : Mapping[str, object]
             Parameter names (``Platform.parameter_names``) to values, SI units and shapes of the
-            attributes. Coupled values (every length and the home height, say) are validated together.
+            attributes; ``"preset"``: a preset's name (with ``base``, it must be base's);
+            ``"limits"``: a mapping of limit names (``Limits.names``) to numbers. Coupled values
+            (every length and the home height, say) are validated together.
         base : Platform, optional
-            The parameters not in ``values``; it is not changed.
+            The parameters, limits and preset not in ``values``; it is not changed.
         
         Returns
         -------
@@ -68,7 +156,8 @@ class Platform:
     def from_toml(path: typing.Any) -> Platform:
         """
         A Platform from a TOML file written by :meth:`to_toml` (or any subset of its keys): the
-        reference mechanism with the file's ``[platform]`` table overlaid and validated as a whole.
+        preset its ``preset`` key names (default "prototype") with the file's ``[platform]`` table
+        overlaid and validated as a whole, as :meth:`from_dict` without ``base``.
         
         Parameters
         ----------
@@ -87,14 +176,14 @@ class Platform:
     @staticmethod
     def preset(name: str) -> Platform:
         """
-        A named mechanism (docs/mechanism.md, "Presets").
+        A named platform (docs/mechanism.md, "Presets").
         
         Parameters
         ----------
         name : str
             One of ``Platform.preset_names``: ``"prototype"`` (the paper's reduced-scale mechanism,
-            equal to ``Platform.default()``) or ``"full_scale"`` (a rotary 6-RSU sized to carry a
-            cockpit and a pilot: every length x4, a 750 kg payload).
+            also ``Platform()``) or ``"full_scale"`` (a rotary 6-RSU sized to carry a cockpit and a
+            pilot: every length x4, a 750 kg payload).
         
         Returns
         -------
@@ -110,7 +199,9 @@ class Platform:
     def __deepcopy__(self, arg0: dict) -> Platform:
         ...
     def __init__(self) -> None:
-        ...
+        """
+        The "prototype" preset.
+        """
     def __repr__(self) -> str:
         ...
     def condition_numbers(self, u: typing.Any) -> tuple[numpy.ndarray, float]:
@@ -166,6 +257,12 @@ class Platform:
         Returns q (24,): [u | beta_1..6 | gamma_1..6 | lambda_1..6] (Eq. 9).
         Raises WorkspaceError naming the leg(s) that cannot close and by how much.
         """
+    def leg_margins(self, u: typing.Any, tau: typing.Any, u_dot: typing.Any = None) -> LegMargins:
+        """
+        Each leg's use of its limits at pose u (6,) [m, rad] with crank torques tau (6,) [N m] and
+        velocity u_dot (6,) [m/s, rad/s] (default at rest): a :class:`LegMargins` of fractions of
+        ``limits`` (1 = at the limit). Raises WorkspaceError outside the workspace.
+        """
     def loop_closure(self, q: typing.Any) -> numpy.ndarray:
         """
         f(q) (18,): the loop closures of Eq. 8, 3 per leg, zero on the manifold [m].
@@ -180,12 +277,14 @@ class Platform:
         """
     def to_dict(self) -> dict:
         """
-        All parameters as plain Python values: {name: float or nested list}, SI units, in the order
-        of ``Platform.parameter_names``. ``Platform.from_dict(p.to_dict())`` equals ``p``.
+        Everything as plain Python values, SI units: ``"preset"`` (its name), every parameter
+        (float or nested list, in the order of ``Platform.parameter_names``), then ``"limits"``
+        ({name: float}, ``Limits.names``). ``Platform.from_dict(p.to_dict())`` equals ``p``.
         """
     def to_toml(self, path: typing.Any) -> typing.Any:
         """
-        Write all parameters to a TOML file as one ``[platform]`` table (SI units).
+        Write the platform to a TOML file as one ``[platform]`` table (:meth:`to_dict`: its preset's
+        name, every parameter and a ``[platform.limits]`` table; SI units).
         
         Parameters
         ----------
@@ -276,6 +375,14 @@ class Platform:
     def home_pose(self, arg1: typing.Any) -> None:
         ...
     @property
+    def limits(self) -> Limits:
+        """
+        The operating limits (:class:`Limits`); assign a mapping of limit names or a Limits to change them.
+        """
+    @limits.setter
+    def limits(self, arg1: typing.Any) -> None:
+        ...
+    @property
     def platform_com(self) -> numpy.ndarray:
         """
         (3,) platform centre of mass, body frame [m].
@@ -307,6 +414,11 @@ class Platform:
     @platform_mass.setter
     def platform_mass(self, arg1: typing.Any) -> None:
         ...
+    @property
+    def preset_name(self) -> str:
+        """
+        The preset this platform was made from (kept when a parameter changes).
+        """
     @property
     def radius(self) -> float:
         """
@@ -611,7 +723,7 @@ class ClassicalWashout:
     tilt_limit : float [rad], in (0, pi/2)
         Largest tilt.
     tilt_rate_limit : float [rad/s], > 0
-        Largest tilt rate (keep it below the rotation threshold, about 3 deg/s).
+        Largest tilt rate (keep it below the roll and pitch thresholds, about 2 deg/s).
     tilt_servo_time : float [s], > 0 and >= dt
         Time constant 1/k_r of the critically damped servo that follows the tilt target.
     rate_scale : (3,) [-], >= 0; rate_limit : (3,) [rad/s], > 0
@@ -729,6 +841,47 @@ class ClassicalWashout:
         ...
     @tilt_servo_time.setter
     def tilt_servo_time(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class Preset:
+    """
+    A preset's record (docs/mechanism.md, "Presets"): the defaults that go with a named platform.
+    ``Preset(platform.preset_name)`` looks them up; ``Platform.preset(name)`` makes the platform.
+    
+    Parameters
+    ----------
+    name : str
+        One of ``Platform.preset_names``.
+    
+    Attributes
+    ----------
+    name : str
+    washout : ClassicalWashout
+        The washout's defaults for this platform (a copy; docs/cueing.md, "Defaults per platform").
+    controller : str
+        The kind of the cueing's controller, "ctc" or "nct".
+    controller_genes : ndarray (12,) or (16,)
+        Its gains as genes (``hexapilot.gene_names(controller)``); the controller's model is the plant.
+    
+    Raises
+    ------
+    ParameterError
+        For an unknown name (``.parameter`` is "preset").
+    """
+    def __init__(self, name: str) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def controller(self) -> str:
+        ...
+    @property
+    def controller_genes(self) -> numpy.ndarray:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def washout(self) -> ClassicalWashout:
         ...
 def _sampled_trajectory(dt: typing.SupportsFloat | typing.SupportsIndex, u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any) -> Trajectory:
     """

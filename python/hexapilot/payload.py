@@ -348,7 +348,7 @@ def compare_payloads(
     Parameters
     ----------
     model : Platform, optional
-        The controllers' model (default ``Platform.default()``, 1.5 kg).
+        The controllers' model (default ``Platform()``, 1.5 kg).
     masses : sequence of float
         Plant platform masses [kg], increasing.
     com_offset : sequence of 3 float
@@ -368,7 +368,7 @@ def compare_payloads(
     -------
     PayloadComparison
     """
-    model = _core.Platform.default() if model is None else model
+    model = _core.Platform() if model is None else model
     masses = np.asarray(masses, dtype=float)
     cases = {"centred": np.zeros(3), "offset": np.asarray(com_offset, dtype=float)}
     jobs = [

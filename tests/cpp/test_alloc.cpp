@@ -8,6 +8,7 @@
 #include "common.hpp"
 #include "hexapilot/lanes.hpp"
 #include "hexapilot/loop.hpp"
+#include "hexapilot/preset.hpp"
 #include "hexapilot/washout.hpp"
 
 namespace {
@@ -72,6 +73,19 @@ TEST(NoAllocation, InverseKinematicsAndReducedDynamics) {
     reduced_dynamics(p, c, v, d);
   }
   EXPECT_EQ(g_allocations - before, 0);
+}
+
+TEST(NoAllocation, LegMarginsAllocateNothing) {
+  // The envelope's check of a command, once per real-time tick.
+  const Platform p;
+  const std::vector<Vec6> poses = random_poses(p, 20);
+  LegMargins m;
+  const Vec6 v = Vec6::Constant(0.1), tau = Vec6::Constant(-0.7);
+  bool inside = true;
+  const long before = g_allocations;
+  for (const Vec6& u : poses) inside = leg_margins(p, u, v, tau, m) && inside;
+  EXPECT_EQ(g_allocations - before, 0);
+  EXPECT_TRUE(inside);
 }
 
 TEST(NoAllocation, ClosedLoopAllocatesOnlyBeforeTheSteps) {

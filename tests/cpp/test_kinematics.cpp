@@ -2,6 +2,7 @@
 #include <cmath>
 
 #include "common.hpp"
+#include "hexapilot/preset.hpp"
 
 namespace hexapilot::test {
 namespace {
@@ -30,19 +31,19 @@ TEST(Kinematics, LoopClosesAtInverseKinematics) {
 // Presets (docs/mechanism.md): "prototype" is Params(); "full_scale" is it scaled by 4, so a pose
 // scaled by 4 in translation has the same crank angles (inverse kinematics is scale-invariant).
 TEST(Kinematics, PresetsPrototypeIsDefaultAndFullScaleIsScaled) {
-  const Params a = preset_params("prototype"), d;
+  const Params a = preset("prototype").params, d;
   EXPECT_EQ(a.crank_length, d.crank_length);
   EXPECT_EQ(a.platform_mass, d.platform_mass);
   EXPECT_EQ(a.home_pose, d.home_pose);
   EXPECT_EQ(a.platform_inertia, d.platform_inertia);
-  const Platform proto, full(preset_params("full_scale"));
+  const Platform proto, full(preset("full_scale"));
   for (const Vec6& u : random_poses(proto, 50, 0.04, 0.15, 7)) {
     Vec6 v = u;
     v.head<3>() *= 4.0;
     const Vec24 qp = coordinates(ik(proto, u)), qf = coordinates(ik(full, v));
     EXPECT_LT((qp.tail<18>() - qf.tail<18>()).cwiseAbs().maxCoeff(), 1e-12);
   }
-  EXPECT_THROW(preset_params("huge"), InvalidParameter);
+  EXPECT_THROW(preset("huge"), InvalidParameter);
 }
 
 TEST(Kinematics, RodLengthIsExactAtInverseKinematics) {

@@ -14,11 +14,11 @@ KP = np.array(PAPER_CTC["path1"][1::2])
 
 @pytest.fixture(scope="module")
 def model():
-    return hp.Platform.default()
+    return hp.Platform()
 
 
 def heavy(mass):
-    p = hp.Platform.default()
+    p = hp.Platform()
     p.platform_mass = mass
     p.platform_inertia = np.asarray(p.platform_inertia) * mass / 1.5
     return p

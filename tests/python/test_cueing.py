@@ -114,7 +114,7 @@ def test_perceive_step_and_frequency_response_match_scipy():
 
 # Head motion --------------------------------------------------------------------------------
 def test_static_tilt_gives_g_sin_tilt():
-    p = hp.Platform.default()
+    p = hp.Platform()
     u = np.tile(np.asarray(p.home_pose, float), (2, 1))
     u[0, 3] = 0.1  # pitch theta (nose down)
     u[1, 4] = -0.07  # roll phi
@@ -125,7 +125,7 @@ def test_static_tilt_gives_g_sin_tilt():
 
 
 def test_head_motion_matches_finite_differences():
-    p = hp.Platform.default()
+    p = hp.Platform()
     head = np.array([0.05, -0.03, 0.4])
     h = 1e-4
     t = np.arange(0, 2, h)
@@ -241,7 +241,7 @@ def test_washout_parameters_are_validated_by_name():
 
 
 def _run_washout(w, f, rate, dt):
-    return _core._washout(w, hp.Platform.default().home_pose, G, dt, f, rate)
+    return _core._washout(w, hp.Platform().home_pose, G, dt, f, rate)
 
 
 def test_translational_high_pass_against_scipy_and_back_to_neutral():
@@ -299,7 +299,7 @@ def test_tilt_rate_limit_holds_and_surge_ends_nose_up():
     assert np.max(np.abs(out["tilt_rate"][:, 0])) <= w.tilt_rate_limit * (1 + 1e-12)
     assert np.max(np.abs(np.diff(out["tilt"][:, 0]))) / dt <= w.tilt_rate_limit * (1 + 1e-9)
     assert out["u"][-1, 3] < -0.05  # theta < 0 is nose up: the pilot is pressed into the seat
-    p = hp.Platform.default()
+    p = hp.Platform()
     fp, _ = cu.head_motion(p, out["u"][-1:], 0 * out["u"][-1:], 0 * out["u"][-1:], [0, 0, 0])
     assert fp[0, 0] == pytest.approx(G * np.sin(-out["u"][-1, 3]))  # the cue felt, g sin(tilt)
 

@@ -121,3 +121,7 @@ def test_default_washout_keeps_every_shipped_manoeuvre_in_the_workspace(
     assert r.settings["washout"] == dict(
         zip(cu.ClassicalWashout.parameter_names, map(float, cu.default_washout(preset).to_vector()))
     )
+    # ... and inside the preset's limits (docs/mechanism.md, "Limits"), every 10th sample.
+    rows = zip(r.u[::10], r.tau[::10], r.u_dot[::10])
+    worst = max(platform.leg_margins(u, tau, v).worst.max() for u, tau, v in rows)
+    assert 0.1 < worst < 1.0

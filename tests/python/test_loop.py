@@ -27,7 +27,7 @@ NCT_SHAPE = {"alpha1": 0.9, "alpha2": 1.2, "delta1": 0.03, "delta2": 0.3}
 
 @pytest.fixture(scope="module")
 def p():
-    return hp.Platform.default()
+    return hp.Platform()
 
 
 def ctc(model, kv=KV, kp=KP):

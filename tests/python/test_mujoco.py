@@ -38,7 +38,7 @@ POSES = [
 
 @pytest.fixture(scope="module")
 def platform():
-    return hp.Platform.default()
+    return hp.Platform()
 
 
 @pytest.fixture(scope="module")

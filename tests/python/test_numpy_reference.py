@@ -37,7 +37,7 @@ SPAN = np.array([0.03, 0.03, 0.04, 0.12, 0.12, 0.15])  # pose spread about home,
 
 @pytest.fixture(scope="module")
 def platform():
-    return hp.Platform.default()
+    return hp.Platform()
 
 
 @pytest.fixture(scope="module")
@@ -68,14 +68,14 @@ def _states(platform, count=8, seed=20240605):
     return out
 
 
-STATES = _states(hp.Platform.default())
+STATES = _states(hp.Platform())
 
 
 # ------------------------------------------------------------------------------------------
 # The reference's own defaults (typed from docs/mechanism.md) are hexapilot's defaults
 # ------------------------------------------------------------------------------------------
 def test_default_parameters_match_mechanism_md(platform):
-    ref = nr.Params.default()
+    ref = nr.Params.prototype()
     for name in (
         "base_joints",
         "crank_axis_angles",

@@ -37,7 +37,7 @@ def test_heave_excites_mass_and_horizontal_first_moments_only():
     # Path 1 and the step move along z without rotating: omega = alpha = 0, so m c_z and the
     # inertia never enter (Y's columns vanish); gravity and z_ddot excite m, and the roll and
     # pitch moments of g m c_x, g m c_y excite the horizontal first moments.
-    model = hp.Platform.default()
+    model = hp.Platform()
     for path in ("path1", "step"):
         ex = payload.excitation(model, path)
         assert ex["excited"] == ["m", "mc_x", "mc_y"], path
@@ -64,7 +64,7 @@ def test_compare_payloads_small(tmp_path):
 def test_payload_plant_adds_a_body():
     # Platform (1.5 kg, COM at the origin) + a 3.5 kg payload at c: COM = 3.5 c / 5, and the
     # inertia about the new COM by the parallel-axis theorem on both bodies.
-    model = hp.Platform.default()
+    model = hp.Platform()
     c = np.array([0.03, 0.0, 0.05])
     p = payload.payload_plant(model, 5.0, c)
     assert p.platform_mass == 5.0

@@ -21,7 +21,7 @@ H = 1e-3  # dt of every run here
 
 @pytest.fixture(scope="module")
 def p():
-    return hp.Platform.default()
+    return hp.Platform()
 
 
 def ctc(model, kv, kp):

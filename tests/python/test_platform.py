@@ -18,7 +18,7 @@ RNG = np.random.default_rng(20261214)
 
 @pytest.fixture(scope="module")
 def p():
-    return hp.Platform.default()
+    return hp.Platform()
 
 
 def random_poses(p, n, dx=0.04, da=0.15):
@@ -67,7 +67,7 @@ def test_default_is_mechanism_md(p):
     np.testing.assert_allclose(p.home_pose, [0, 0, 0.346, 0, 0, 0])
     assert p.radius == pytest.approx(0.15)
     np.testing.assert_allclose(hp.cost_weights(p), [1, 1, 1, 0.15, 0.15, 0.15])
-    assert hp.Platform().platform_mass == hp.Platform.default().platform_mass
+    assert hp.Platform().platform_mass == hp.Platform().platform_mass
 
 
 def test_every_parameter_is_a_validated_attribute():

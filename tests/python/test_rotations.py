@@ -25,7 +25,7 @@ POSES = [
 
 @pytest.mark.parametrize("offset", POSES)
 def test_python_rotation_closes_the_cpp_inverse_kinematics(offset):
-    p = hp.Platform.default()
+    p = hp.Platform()
     u = np.asarray(p.home_pose, float) + np.asarray(offset)
     g = geometry(p, u)  # crank tips from the C++ IK's beta; joints with the Python R_p
     rods = np.linalg.norm(g["platform"] - g["crank_tips"], axis=1)
@@ -35,7 +35,7 @@ def test_python_rotation_closes_the_cpp_inverse_kinematics(offset):
 @pytest.mark.parametrize("offset", POSES[:3])
 def test_a_wrong_order_would_not_close(offset):
     """The check above can fail: Rz Rx Ry (reversed order) leaves the rods off length."""
-    p = hp.Platform.default()
+    p = hp.Platform()
     u = np.asarray(p.home_pose, float) + np.asarray(offset) + np.array([0, 0, 0, 0.05, 0.05, 0])
     beta = p.inverse_kinematics(u)[6:12]
     alpha = np.asarray(p.crank_axis_angles, float)

@@ -45,7 +45,7 @@ def test_tune_refuses_a_huge_population_before_writing(tmp_path, capsys):
 
 
 def test_path_is_built_about_the_plant_home_by_default():
-    base = hp.Platform.default().home_pose
+    base = hp.Platform().home_pose
     lowered = [float(base[0]), float(base[1]), float(base[2]) - 0.02, 0.0, 0.0, 0.0]
     sc = scenario_from_dict({"trajectory": "path1", "plant": {"home_pose": lowered}})
     np.testing.assert_allclose(sc.path_centre, lowered)
@@ -76,7 +76,7 @@ def test_tuning_problem_of_a_scenario_follows_the_path_centre(tmp_path):
     from hexapilot.runs import run_scenario
     from hexapilot.tuning.command import make_problem
 
-    base = hp.Platform.default().home_pose
+    base = hp.Platform().home_pose
     home = [float(base[0]), float(base[1]), float(base[2]) - 0.02, 0.0, 0.0, 0.0]
     sc = scenario_from_dict(
         {

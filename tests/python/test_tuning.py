@@ -460,7 +460,7 @@ def test_robust_cost_is_worst_or_mean_over_plants():
     genes = np.array([np.tile([60.0, 900.0], 6), np.tile([20.0, 100.0], 6)])
     each = np.array(
         [
-            small_problem(controller="ctc", plant=p, model=hp.Platform.default()).evaluate(genes)
+            small_problem(controller="ctc", plant=p, model=hp.Platform()).evaluate(genes)
             for p in plants
         ]
     )
@@ -477,7 +477,7 @@ def test_composite_cost_adds_error_and_effort():
     genes = np.array([np.tile([60.0, 900.0], 6)])
     paper = small_problem(controller="ctc").evaluate(genes)
     comp = small_problem(controller="ctc", cost="composite").evaluate(genes)
-    plant = hp.Platform.default()
+    plant = hp.Platform()
     m = hp.simulate_batch_metrics(plant, plant, "ctc", hp.trajectory("path1"), genes, t_span=0.3)
     expected = (
         m["cost"]
@@ -549,7 +549,7 @@ def test_resume_refuses_fewer_generations_than_done(tmp_path):
 def test_problem_lanes_reach_the_batch_and_agree_with_the_scalar_loop():
     # lanes=0 is the scalar loop of simulate (bit-identical to single runs); the default lanes
     # give the same costs to round-off, and the setting is part of the problem's spec.
-    p = hp.Platform.default()
+    p = hp.Platform()
     rng = np.random.default_rng(5)
     genes = np.column_stack([rng.uniform(20, 80, 6), rng.uniform(300, 1500, 6)]).ravel()
     genes = np.tile(genes, (3, 1)) * rng.uniform(0.8, 1.2, (3, 12))

@@ -45,7 +45,7 @@ def test_adaptive_box_admits_the_law_on_most_draws():
 
 
 def test_small_ga_on_adaptive_ctc_costs_equal_single_runs():
-    model = hp.Platform.default()
+    model = hp.Platform()
     (plant,) = mass_variants([3.0])
     problem = tn.TuningProblem(
         controller="adaptive_ctc", plant=plant, model=model, t_span=0.5, threads=2
@@ -67,7 +67,7 @@ def test_small_ga_on_adaptive_ctc_costs_equal_single_runs():
 
 @pytest.mark.parametrize("controller", ["neuro_fuzzy", "ctc_integral", "nct_integral"])
 def test_batch_costs_of_the_other_augmented_controllers_equal_single_runs(controller):
-    model = hp.Platform.default()
+    model = hp.Platform()
     (plant,) = mass_variants([2.5])
     problem = tn.TuningProblem(controller=controller, plant=plant, model=model, t_span=0.4)
     g = np.array(paper_genes("nct" if controller == "nct_integral" else "ctc", "path1"))
@@ -80,7 +80,7 @@ def test_batch_costs_of_the_other_augmented_controllers_equal_single_runs(contro
 
 def test_rows_the_controller_rejects_cost_inf_without_raising():
     # kv^2 < 4 kp on one axis (the adaptive law's real Lambda); ki >= kv kp (Hurwitz).
-    model = hp.Platform.default()
+    model = hp.Platform()
     ctc = np.array(paper_genes("ctc", "path1"))
     bad = ctc.copy()
     bad[1] = bad[0] ** 2  # kp1 = kv1^2 > kv1^2 / 4
@@ -171,7 +171,7 @@ def test_robust_tuning_defaults_to_a_cost_that_sees_the_sag():
     named = _scenario({"cost": "paper"}, "nct")
     assert make_problem(named, "nct", robust_masses=[1.5, 5.0]).cost == "paper"
     genes = np.array(paper_genes("nct", "path1"))[None, :]
-    nominal = hp.Platform.default()
+    nominal = hp.Platform()
     # the 5 kg plant sags (a steady z offset of several mm on the 1.5 kg model) ...
     res = hp.simulate(plants[1], hp.NCT.from_genes(nominal, genes[0]), hp.trajectory("path1"))
     assert np.abs(res.e[res.t >= 3.0, 2]).min() > 3e-3
@@ -197,7 +197,7 @@ def test_adaptive_ctc_learns_a_five_kilogram_payload_on_path1():
     # the same plant sags by more than 5 mm.
     from hexapilot.payload import payload_plant
 
-    model = hp.Platform.default()
+    model = hp.Platform()
     plant = payload_plant(model, 5.0)
     g = np.array(paper_genes("ctc", "path1"))
     res = hp.simulate(plant, hp.AdaptiveCTC(model, g[0::2], g[1::2]), hp.trajectory("path1"))

@@ -127,8 +127,8 @@ class Params:
     home_pose: np.ndarray
 
     @classmethod
-    def default(cls) -> Params:
-        """The default mechanism, typed in from docs/mechanism.md (not read from hexapilot)."""
+    def prototype(cls) -> Params:
+        """The prototype preset's mechanism, typed in from docs/mechanism.md (not read from hexapilot)."""
         base_deg = [-10.0, 10.0, 110.0, 130.0, 230.0, 250.0]
         l, m = 0.18, 0.039
         lr, mr = 0.30, 0.065
@@ -669,7 +669,7 @@ def main() -> None:
     """One path-1 run with the paper's Table III gains; print cost and steps per second."""
     from hexapilot.paper import TABLE_III_CTC  # the gains only: the model above is our own
 
-    params = Params.default()
+    params = Params.prototype()
     genes = np.array(TABLE_III_CTC["path1"])
     kv, kp = genes[0::2], genes[1::2]
     t0 = time.perf_counter()

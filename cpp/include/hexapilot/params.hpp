@@ -1,8 +1,9 @@
 // The mechanism's parameters (docs/mechanism.md) and the validated Platform that holds them.
 //
-// Params is plain data: its default member values ARE the reference mechanism, the single source
-// of truth that Python reads through the bindings. Platform validates a Params once, when it is
-// made or changed, and precomputes what the hot path needs; the hot path never validates.
+// Params is plain data: its default member values ARE the prototype preset's mechanism
+// (preset.hpp), the single source of truth that Python reads through the bindings. Platform validates a
+// Params once, when it is made or changed, and precomputes what the hot path needs; the hot path never
+// validates.
 #pragma once
 
 #include <array>
@@ -49,17 +50,36 @@ struct Params {
   // columns scaled by the platform radius) has a condition number above this is singular.
   double condition_limit = 1e6;
 
-  Params();  // the reference mechanism of docs/mechanism.md
+  Params();  // the prototype preset's mechanism (docs/mechanism.md)
 };
 
-// Named parameter sets (docs/mechanism.md, "Presets"): "prototype" is Params() (the paper's
-// reduced-scale mechanism), "full_scale" a rotary 6-RSU sized to carry a cockpit and a pilot.
-// The numbers live here and in params.cpp only; Python reads them through Platform.preset.
-Params full_scale_params();
-const std::vector<std::string>& preset_names();  // {"prototype", "full_scale"}
-// The preset's parameters; throws InvalidParameter (field "preset") naming an unknown name and
-// listing the known ones.
-Params preset_params(const std::string& name);
+// The operating limits of a mechanism (docs/mechanism.md, "Limits"): what its drives, stops and
+// rod-end joints allow. They are not physics (the dynamics never read them): the motion
+// computer's envelope and the viewer's leg colours read them through leg_margins (preset.hpp).
+// Defaults are the prototype's (cpp/src/preset.cpp derives the full-scale ones).
+struct Limits {
+  // beta_n is the crank angle of Eq. 2; +beta turns the crank tip down (docs/mechanism.md).
+  double crank_angle_min =
+      -1.5707963267948966;       // the upper stop, the crank vertical: beta_n >= -90 deg [rad]
+  double crank_angle_max = 0.0;  // the lower stop, the crank level: beta_n <= 0 [rad]
+  double crank_rate_max = 2.5;   // |beta_dot_n| [rad/s]
+  double torque_max = 5.0;       // |tau_n| [N m]
+  // Misalignment of either rod end, 0 at home_pose (docs/mechanism.md, "Limits"). Lower end: a
+  // rod-end bearing on a pin fixed to the crank, free to turn about the pin, the pin square to
+  // the rod at home and as close to the crank's axis as that allows; its misalignment is the
+  // rod's angle out of the plane square to the pin. Upper end: a ball joint in a socket fixed to
+  // the platform, its axis along the rod at home; its misalignment is the rod's angle from that
+  // axis [rad].
+  double rod_angle_max = 0.6108652381980153;  // 35 deg
+  // Park pose: forward kinematics with every crank this far above the lower stop,
+  // beta_n = crank_angle_max - park_margin (settled just clear of the stops) [rad].
+  double park_margin = 0.05;
+};
+
+// The names of Limits' fields, in declaration order (Python's limits attributes, TOML keys).
+const std::vector<std::string>& limit_names();
+
+struct Preset;  // preset.hpp: a named mechanism with its limits, washout and controller defaults
 
 // The names of Params' fields, in declaration order (Python uses them for TOML and attributes).
 const std::vector<std::string>& parameter_names();
@@ -94,14 +114,35 @@ void validate(const Params& params);
 // conditioning). Mean distance of p_n from the platform centre [m].
 double platform_radius(const Params& p);
 
+// A validated mechanism: parameters, limits and the preset (preset.hpp) it was made from, whose
+// name it keeps whatever parameter is changed (the preset's washout and controller defaults go
+// with it). Every constructor validates the parameters, then the limits against them, and
+// throws InvalidParameter naming the first field at fault.
 class Platform {
  public:
-  Platform() : Platform(Params()) {}
-  explicit Platform(const Params& params);  // validates the whole set (see validate); throws InvalidParameter
-  static Platform reference() { return Platform(Params()); }
+  Platform();                               // the "prototype" preset
+  explicit Platform(const Preset& preset);  // the preset's mechanism and limits
+  // Another mechanism (and limits) in a preset's family: its name, washout and gains stay.
+  Platform(const Preset& preset, const Params& params);
+  Platform(const Preset& preset, const Params& params, const Limits& limits);
+  // Platform(preset("prototype"), params): Params() is the prototype's mechanism.
+  explicit Platform(const Params& params);
 
   const Params& params() const { return params_; }
-  void set_params(const Params& params);  // validates first; unchanged on error
+  void set_params(const Params& params);  // validates first (with the limits); unchanged on error
+  const Limits& limits() const { return limits_; }
+  void set_limits(const Limits& limits);  // validates first; unchanged on error
+  const Preset& preset() const { return *preset_; }
+  const std::string& preset_name() const;
+
+  // Derived from the limits when validated: the park pose (Limits::park_margin) [m, rad] and
+  // the crank angles at home_pose [rad].
+  const Vec6& park_pose() const { return park_pose_; }
+  const Vec6& home_crank_angles() const { return home_beta_; }
+  // The rod ends' axes (Limits::rod_angle_max), unit vectors: the lower end's pin in crank n's
+  // frame R_n, the upper end's socket axis in the platform's body frame.
+  const Vec3& crank_end_pin(int n) const { return crank_end_pin_[n]; }
+  const Vec3& platform_end_axis(int n) const { return platform_end_axis_[n]; }
 
   // Precomputed per leg: e_r = [cos alpha, sin alpha, 0], the crank axis a_y = [-sin alpha, cos alpha, 0].
   const Vec3& radial(int n) const { return radial_[n]; }
@@ -109,10 +150,15 @@ class Platform {
   double radius() const { return radius_; }
 
  private:
-  void validate_and_precompute();
+  void validate_and_precompute();  // the mechanism (params_)
+  void validate_limits();          // limits_ against the mechanism; fills the derived poses
+  const Preset* preset_;
   Params params_;
+  Limits limits_;
   std::array<Vec3, kLegs> radial_, crank_axis_;
   double radius_ = 0.15;
+  Vec6 park_pose_ = Vec6::Zero(), home_beta_ = Vec6::Zero();
+  std::array<Vec3, kLegs> crank_end_pin_, platform_end_axis_;
 };
 
 }  // namespace hexapilot

@@ -164,7 +164,7 @@ def _add_export_mjcf(sub) -> None:
     p = sub.add_parser(
         "export-mjcf",
         help="write the mechanism as a MuJoCo MJCF model",
-        description="Write the platform (default: Platform.default(), or a "
+        description="Write the platform (default: Platform(), or a "
         "scenario's plant) as MJCF for MuJoCo (hexapilot.mjcf).",
     )
     p.add_argument("--out", required=True, metavar="FILE.xml")

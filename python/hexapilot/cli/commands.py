@@ -165,7 +165,7 @@ def cmd_export_mjcf(args) -> int:
     if args.scenario is not None:
         plant = load_scenario(args.scenario).make_plant()
     else:
-        plant = hp.Platform.default()
+        plant = hp.Platform()
     if args.platform_mass is not None:
         try:
             plant.platform_mass = args.platform_mass

@@ -161,7 +161,7 @@ def platform_from_arg(text: str | None, option: str = "--platform"):
     from hexapilot._core import Platform
 
     if text is None:
-        return Platform.default()
+        return Platform()
     if text in Platform.preset_names:
         return Platform.preset(text)
     path = Path(text)

@@ -3,12 +3,10 @@ the pilot perceives on the platform (docs/cueing.md)."""
 
 from hexapilot._core import ClassicalWashout  # noqa: F401
 from hexapilot.cueing.chain import (  # noqa: F401
-    PRESET_WASHOUTS,
     CueingResult,
     cue,
     default_controller,
     default_washout,
-    platform_preset,
     workspace_ranges,
 )
 from hexapilot.cueing.delay import PART60_TRANSPORT_DELAY, DelayResult, transport_delay  # noqa: F401

@@ -8,74 +8,54 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hexapilot import _core
-from hexapilot.controllers import CTC
+from hexapilot.controllers import controller_from_genes
 from hexapilot.cueing.head import DEFAULT_HEAD, head_motion
 from hexapilot.cueing.metrics import POSE_AXES, CueingMetrics, cueing_metrics
 from hexapilot.cueing.motion import AircraftMotion
 from hexapilot.cueing.perception import perceive
 from hexapilot.simulation import simulate
 
-#: The default controller: CTC with kv = 60 /s, kp = 900 /s^2 on every axis (critically damped
-#: error dynamics at 30 rad/s, the gains of the C++ loop tests).
-DEFAULT_GAINS = {"kv": 60.0, "kp": 900.0}
-
 
 def default_controller(platform):
-    """CTC with :data:`DEFAULT_GAINS` on the platform as its own model."""
-    return CTC(platform, [DEFAULT_GAINS["kv"]] * 6, [DEFAULT_GAINS["kp"]] * 6)
+    """The cueing's controller on ``platform``: its preset's (:class:`~hexapilot.Preset`).
 
-
-#: Washout defaults per platform preset (docs/cueing.md, "Defaults per platform"): keyword
-#: arguments over ``ClassicalWashout()``'s own defaults, which are the prototype's. The
-#: full-scale platform has four times the travel, so it takes the published full-size starting
-#: point w_n = 2.5 rad/s, lower break frequencies, more of the force and a 15 deg tilt limit.
-PRESET_WASHOUTS = {
-    "prototype": {},
-    "full_scale": {
-        "force_scale": [0.7, 0.7, 0.7],
-        "force_limit": [4.0, 4.0, 4.0],
-        "hp_frequency": [2.5, 2.5, 3.0],
-        "hp_break": [0.5, 0.5, 1.0],
-        "tilt_limit": float(np.radians(15.0)),
-    },
-}
-
-
-def platform_preset(platform) -> str | None:
-    """The name of the preset whose every parameter equals ``platform``'s, or None.
+    The kind and gains come from the C++ preset record of ``platform.preset_name`` (CTC with
+    kv = 60 1/s, kp = 900 1/s^2 on both presets), with the platform as the controller's model.
 
     Parameters
     ----------
     platform : Platform
     """
-    d = platform.to_dict()
-    for name in _core.Platform.preset_names:
-        if _core.Platform.preset(name).to_dict() == d:
-            return name
-    return None
+    rec = _core.Preset(platform.preset_name)
+    return controller_from_genes(rec.controller, platform, rec.controller_genes)
 
 
 def default_washout(platform=None):
-    """The default washout for a platform: its preset's (:data:`PRESET_WASHOUTS`).
+    """The default washout for a platform: its preset's (docs/cueing.md, "Defaults per platform").
 
     Parameters
     ----------
     platform : Platform or str, optional
-        A Platform, or a preset's name; default (None) the prototype. A Platform that equals no
-        preset gets ``ClassicalWashout()`` (the prototype's defaults).
+        A Platform (its ``preset_name`` picks the record, whatever its parameters), or a preset's
+        name; default (None) the prototype.
 
     Returns
     -------
     ClassicalWashout
+        A copy of the C++ preset record's washout.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown preset name (``.parameter`` is "preset").
     """
     if platform is None:
         name = "prototype"
     elif isinstance(platform, str):
         name = platform
-        _core.Platform.preset(name)  # an unknown name is a ParameterError naming it
     else:
-        name = platform_preset(platform) or "prototype"
-    return _core.ClassicalWashout(**PRESET_WASHOUTS[name])
+        name = platform.preset_name
+    return _core.Preset(name).washout
 
 
 def workspace_ranges(platform, tol: float = 1e-4) -> np.ndarray:
@@ -222,7 +202,8 @@ def cue(
         Default :func:`default_washout` of the platform (docs/cueing.md lists the defaults and
         their sources).
     platform : Platform, optional
-        Default ``Platform.default()``; the plant and (by default) the controller's model.
+        Default ``Platform()`` (the prototype preset); the plant and (by default) the
+        controller's model.
     controller : CTC or NCT, optional
         Default :func:`default_controller`.
     dt : float
@@ -244,7 +225,7 @@ def cue(
     """
     if not isinstance(motion, AircraftMotion):
         raise TypeError(f"motion must be an AircraftMotion, got {type(motion).__name__}")
-    platform = _core.Platform.default() if platform is None else platform
+    platform = _core.Platform() if platform is None else platform
     washout = default_washout(platform) if washout is None else washout
     controller = default_controller(platform) if controller is None else controller
     if not (np.isfinite(dt) and dt > 0.0):

@@ -16,7 +16,7 @@ import numpy as np
 from hexapilot import io as hio
 from hexapilot._core import ClassicalWashout
 from hexapilot.cli.options import add_platform_option, platform_from_arg
-from hexapilot.cueing.chain import cue, default_washout, platform_preset
+from hexapilot.cueing.chain import cue, default_washout
 from hexapilot.cueing.flight import AIRCRAFT, DEFAULT_MANOEUVRE, MANOEUVRES, fly
 from hexapilot.cueing.metrics import POSE_AXES
 from hexapilot.cueing.motion import AircraftMotion
@@ -348,7 +348,7 @@ def _report(r, motion, washout, meta, wall, figures, platform_name="prototype") 
 
 
 def platform_name(platform, given: str | None) -> str:
-    """How a report names the platform: its preset's name, else the file it came from.
+    """How a report names the platform: its preset's name, and the file it came from if any.
 
     Parameters
     ----------
@@ -356,7 +356,8 @@ def platform_name(platform, given: str | None) -> str:
     given : str or None
         The ``--platform`` value.
     """
-    return platform_preset(platform) or f"from {given}"
+    name = platform.preset_name
+    return name if given is None or given == name else f"{name} (from {given})"
 
 
 def cmd_cue(args) -> int:

@@ -149,7 +149,7 @@ def transport_delay(
         raise ValueError(f"dt must be > 0 s, got {dt}")
     if not (0.0 < step_time < duration):
         raise ValueError(f"need 0 < step_time < duration, got {step_time} and {duration} s")
-    platform = _core.Platform.default() if platform is None else platform
+    platform = _core.Platform() if platform is None else platform
     washout = default_washout(platform) if washout is None else washout
     controller = default_controller(platform) if controller is None else controller
     amps = dict(DEFAULT_AMPLITUDES)

@@ -25,7 +25,6 @@ from hexapilot.cueing.chain import (
     cue,
     default_controller,
     default_washout,
-    platform_preset,
     workspace_ranges,
 )
 from hexapilot.cueing.head import head_motion
@@ -317,7 +316,7 @@ def omct_point(
     amplitude = DEFAULT_AMPLITUDES[kind] if amplitude is None else float(amplitude)
     if not (np.isfinite(amplitude) and amplitude > 0):
         raise ValueError(f"amplitude must be > 0, got {amplitude}")
-    platform = _core.Platform.default() if platform is None else platform
+    platform = _core.Platform() if platform is None else platform
     washout = default_washout(platform) if washout is None else washout
     controller = default_controller(platform) if controller is None else controller
     step = _step_for(omega, dt)
@@ -454,7 +453,7 @@ def run_omct(
     OmctResult
         Every point with its status; a point the platform cannot follow never raises.
     """
-    platform = _core.Platform.default() if platform is None else platform
+    platform = _core.Platform() if platform is None else platform
     washout = default_washout(platform) if washout is None else washout
     controller = default_controller(platform) if controller is None else controller
     names = TEST_NAMES if tests is None else tuple(tests)
@@ -495,7 +494,7 @@ def run_omct(
                 )
             )
     settings = {
-        "platform": platform_preset(platform) or "custom",
+        "platform": platform.preset_name,
         "washout": dict(
             zip(_core.ClassicalWashout.parameter_names, map(float, washout.to_vector()))
         ),

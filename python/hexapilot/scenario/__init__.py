@@ -2,7 +2,7 @@
 
 A scenario says which desired motion to follow (a built-in trajectory of docs/mechanism.md or a
 tabulated CSV), for how long and at which step, which plant and which controller model to use
-(overlays on ``Platform.default()``), whether a pilot is in the loop, which controller and
+(overlays on ``Platform()``), whether a pilot is in the loop, which controller and
 gains, and how to tune. Every field has a default from docs/mechanism.md (and the paper's Table I);
 unknown keys, wrong types and inconsistent values are errors (:class:`ScenarioError`, a
 ``ValueError`` whose ``field`` attribute is the dotted name of the offending field).

@@ -94,7 +94,7 @@ class Scenario:
 
     # -- builders -------------------------------------------------------------------------
     def make_plant(self, platform_mass: float | None = None):
-        """The plant: Platform.default() with the [plant] overlay (and an optional mass).
+        """The plant: Platform() with the [plant] overlay (and an optional mass).
 
         Parameters
         ----------
@@ -107,7 +107,7 @@ class Scenario:
         return p
 
     def make_model(self):
-        """The controller's model: nominal Platform.default() with the [model] overlay, or the
+        """The controller's model: nominal Platform() with the [model] overlay, or the
         plant itself when ``model.same_as_plant = true``."""
         if self.model_same_as_plant:
             return self.make_plant()
@@ -250,7 +250,8 @@ def _deep_merge(a: dict, b: dict) -> dict:
 
 
 def _make_platform(overrides: dict, table: str, source: str):
-    """Platform.default() with a [plant] or [model] table overlaid (file units: degrees)."""
+    """A [plant] or [model] table's platform: its ``preset`` (default the prototype) with the table
+    overlaid (file units: degrees; ``limits`` a table of SI numbers)."""
     from hexapilot.params_io import platform_from_dict
 
     values = {}

@@ -333,7 +333,7 @@ def _read_start(c: _Checker, d: dict, raw: dict) -> tuple[np.ndarray | None, np.
     if "position" in s or "angles_deg" in s:
         from hexapilot import Platform
 
-        pos, ang = _pose(c, "start", s, ("position", "angles_deg"), Platform.default().home_pose)
+        pos, ang = _pose(c, "start", s, ("position", "angles_deg"), Platform().home_pose)
         start_pose = np.array(pos + list(np.radians(ang)))
         raw["start"].update(position=pos, angles_deg=ang)
     if "velocity" in s or "angular_rates_deg" in s:
@@ -344,10 +344,10 @@ def _read_start(c: _Checker, d: dict, raw: dict) -> tuple[np.ndarray | None, np.
 
 
 def _read_platforms(c: _Checker, d: dict, raw: dict) -> tuple[dict, dict, bool]:
-    """[plant] and [model]: overlays on Platform.default(), validated now."""
+    """[plant] and [model]: overlays on a preset (``preset``, default the prototype), validated now."""
     from hexapilot import Platform
 
-    allowed = set(Platform.parameter_names) | {"crank_axis_angles_deg"}
+    allowed = set(Platform.parameter_names) | {"crank_axis_angles_deg", "preset", "limits"}
     plant = dict(c.table("plant", d.get("plant", {})))
     c.keys("plant", plant, allowed)
     model = dict(c.table("model", d.get("model", {})))

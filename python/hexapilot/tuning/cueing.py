@@ -38,7 +38,7 @@ import numpy as np
 import hexapilot as hp
 from hexapilot import _core
 from hexapilot.controllers import controller_from_genes
-from hexapilot.cueing.chain import DEFAULT_GAINS, workspace_ranges
+from hexapilot.cueing.chain import default_washout, workspace_ranges
 from hexapilot.cueing.head import DEFAULT_HEAD, head_motion
 from hexapilot.cueing.metrics import cueing_metrics
 from hexapilot.cueing.motion import AircraftMotion
@@ -333,14 +333,15 @@ class CueingProblem:
         The washout parameters to tune (parameter or field names, :func:`cueing_bounds`);
         default all 32.
     washout : ClassicalWashout, optional
-        The base washout: the value of every parameter not tuned; default ``ClassicalWashout()``.
+        The base washout: the value of every parameter not tuned; default the platform's
+        preset's (:func:`hexapilot.cueing.default_washout`).
     platform : Platform, optional
-        The plant and the controller's model; default :meth:`hexapilot.Platform.default`.
+        The plant and the controller's model; default ``Platform()`` (the prototype preset).
     controller : {"ctc", "nct"}
         The controller in the loop.
     controller_genes : array_like (G_c,), optional
-        Its genes when not tuned (and the base when they are); default CTC with
-        :data:`hexapilot.cueing.chain.DEFAULT_GAINS` (needed for "nct").
+        Its genes when not tuned (and the base when they are); default the platform's preset's
+        (:class:`hexapilot.Preset`: CTC), so needed for another kind.
     tune_controller : bool
         Append the controller's genes to the tuned ones (bounds
         :data:`hexapilot.genes.DEFAULT_BOUNDS`).
@@ -401,12 +402,18 @@ class CueingProblem:
         if not (math.isfinite(self.dt) and self.dt > 0):
             raise ValueError(f"dt: must be > 0 s, got {self.dt}")
         self.controller = check_controller(self.controller)
-        self.washout = _core.ClassicalWashout() if self.washout is None else self.washout.copy()
-        self.platform = hp.Platform.default() if self.platform is None else self.platform
+        self.platform = hp.Platform() if self.platform is None else self.platform
+        self.washout = (
+            default_washout(self.platform) if self.washout is None else self.washout.copy()
+        )
         if self.controller_genes is None:
-            if self.controller != "ctc":
-                raise ValueError("controller_genes: needed for an NCT in the loop")
-            self.controller_genes = [DEFAULT_GAINS["kv"], DEFAULT_GAINS["kp"]] * 6
+            rec = _core.Preset(self.platform.preset_name)
+            if self.controller != rec.controller:
+                raise ValueError(
+                    f"controller_genes: needed for {self.controller!r} in the loop (the preset "
+                    f"{rec.name!r} gives genes for {rec.controller!r})"
+                )
+            self.controller_genes = rec.controller_genes
         self.controller_genes = np.array(self.controller_genes, dtype=float).reshape(-1)
         controller_from_genes(self.controller, self.platform, self.controller_genes)  # validates
         self.head = np.array(DEFAULT_HEAD if self.head is None else self.head, dtype=float)

@@ -80,9 +80,9 @@ def mass_variants(
     masses : sequence of float
         Platform masses [kg]; default the paper's Fig. 10 (:data:`hexapilot.paper.ROBUST_MASSES`).
     base_platform : Platform, optional
-        The platform to copy; default :meth:`hexapilot.Platform.default`.
+        The platform to copy; default ``Platform()`` (the prototype preset).
     """
-    base_platform = hp.Platform.default() if base_platform is None else base_platform
+    base_platform = hp.Platform() if base_platform is None else base_platform
     plants = []
     for m in masses:
         p = base_platform.copy()
@@ -150,11 +150,11 @@ class TuningProblem:
         With a named trajectory: the pose [m, rad] its path is built about
         (:func:`hexapilot.trajectory`'s ``home``); default the plant's home pose.
     plant : Platform, optional
-        The simulated mechanism; default :meth:`hexapilot.Platform.default`.
+        The simulated mechanism; default ``Platform()`` (the prototype preset).
     model : Platform, optional
         The controller's model; default the plant itself (same object: the C++ loop may
         then share the controller's evaluation with the first RK4 stage). With ``plants``
-        the default is the nominal :meth:`hexapilot.Platform.default`.
+        the default is the nominal ``Platform()`` (the prototype preset).
     t_span : float, optional
         Simulated time [s]; default the trajectory's (4 s paths, 2 s step).
     dt : float
@@ -244,11 +244,11 @@ class TuningProblem:
             if not self.plants:
                 raise ValueError("plants: empty list")
             if self.model is None:
-                self.model = hp.Platform.default()
+                self.model = hp.Platform()
             if self.plant is None:
                 self.plant = self.plants[0]
         if self.plant is None:
-            self.plant = hp.Platform.default()
+            self.plant = hp.Platform()
         if self.model is None:
             self.model = self.plant
         self.pilot = make_pilot(self.pilot)
