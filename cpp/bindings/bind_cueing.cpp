@@ -67,7 +67,7 @@ tilt_frequency, tilt_damping : float [rad/s], [-], > 0
 tilt_limit : float [rad], in (0, pi/2)
     Largest tilt.
 tilt_rate_limit : float [rad/s], > 0
-    Largest tilt rate (keep it below the rotation threshold, about 3 deg/s).
+    Largest tilt rate (keep it below the roll and pitch thresholds, about 2 deg/s).
 tilt_servo_time : float [s], > 0 and >= dt
     Time constant 1/k_r of the critically damped servo that follows the tilt target.
 rate_scale : (3,) [-], >= 0; rate_limit : (3,) [rad/s], > 0

@@ -40,7 +40,8 @@ namespace hexapilot {
 struct WashoutParams {
   // Defaults: for the default (small) platform, chosen so that every shipped manoeuvre stays
   // inside its workspace (docs/cueing.md, "Defaults"); the published full-scale starting points
-  // are w_n = 2.5 rad/s and a tilt low-pass of about 5 rad/s, zeta = 1 (CUEING.md).
+  // are w_n = 2.5 rad/s and a tilt low-pass of 5 rad/s, zeta = 1 (shoarai/WashoutFilter,
+  // example/SampleWashoutFilter.cpp; docs/cueing.md).
   Vec3 force_scale = Vec3::Constant(0.5);    // s_f, on f - g e_z [-]
   Vec3 force_limit = Vec3::Constant(2.0);    // f_lim on the scaled deviation [m/s^2]
   Vec3 hp_frequency = Vec3(4.0, 4.0, 5.0);   // w_n of the 2nd-order high-pass [rad/s]
@@ -49,7 +50,7 @@ struct WashoutParams {
   double tilt_frequency = 2.0;               // w_lp of the tilt low-pass [rad/s]
   double tilt_damping = 1.0;                 // zeta_lp [-]
   double tilt_limit = 0.174533;              // |theta_t|, |phi_t| <= 10 deg [rad]
-  double tilt_rate_limit = 0.0523599;        // 3 deg/s, the rotation threshold [rad/s]
+  double tilt_rate_limit = 0.0349066;        // 2 deg/s, below the roll and pitch thresholds [rad/s]
   double tilt_servo_time = 0.1;              // 1 / k_r of the tilt servo [s] (>= dt)
   Vec3 rate_scale = Vec3::Constant(0.5);     // s_w (roll, pitch, yaw) [-]
   Vec3 rate_limit = Vec3::Constant(0.5);     // w_lim [rad/s]

@@ -1,7 +1,9 @@
 """What the pilot's vestibular system perceives: otolith and semicircular-canal models, thresholds.
 
-Transfer functions, s the Laplace variable (as used in motion-cueing work, e.g. Telban and
-Cardullo, NASA CR-2005-213747; numbers from /work/shared/CUEING.md):
+Transfer functions, s the Laplace variable, with the constants used in motion-cueing work (the
+same values, attributed to Murgovski's Chalmers thesis "Vehicle modelling and washout filter
+tuning for the Chalmers Vehicle Simulator", are in the open code ZiGaMi/StewardPlatformEvaluation,
+human_perception.py; docs/cueing.md lists the sources):
 
 - Otoliths, perceived over actual specific force, every axis:
   H_oto(s) = K (1 + tau_a s) / ((1 + tau_L s)(1 + tau_S s)), K = 0.4, tau_a = 13.2 s,
@@ -28,10 +30,14 @@ OTOLITH = {"K": 0.4, "tau_a": 13.2, "tau_L": 5.33, "tau_S": 0.66}
 CANAL = {"T_L": (6.1, 5.3, 10.2), "T_S": 0.1, "T_a": 30.0}
 #: Channels of a perceived series: specific force x, y, z, then rates roll, pitch, yaw.
 CHANNELS = ("x", "y", "z", "roll", "pitch", "yaw")
-#: Perception thresholds per channel: 0.17, 0.17, 0.28 m/s^2 and 3.0, 3.6, 2.6 deg/s, as tabulated
-#: in the motion-cueing literature (CUEING.md; Benson et al. 1989, Aviat. Space Environ. Med.
-#: 60:205, measured 2.04, 2.07 and 1.5 deg/s for x, y, z rotation at 0.3 Hz).
-THRESHOLDS = np.array([0.17, 0.17, 0.28, *np.radians([3.0, 3.6, 2.6])])
+#: Perception thresholds per channel (x, y, z [m/s^2], roll, pitch, yaw [rad/s]): the mean
+#: thresholds for detecting the direction of a whole-body motion with a cosine-bell velocity
+#: profile, measured in the dark. Translation: 0.063, 0.057, 0.154 m/s^2 along the body's x, y, z
+#: (3 s stimuli, 67 % correct; Benson, Spencer and Stott 1986, Aviat. Space Environ. Med.
+#: 57(11):1088-1096). Rotation: 2.04, 2.07, 1.5 deg/s about x, y, z (3.3 s stimuli, 75 % correct;
+#: Benson, Hutt and Brown 1989, Aviat. Space Environ. Med. 60(3):205-213). Thresholds rise with
+#: the stimulus' duration (about 6 dB a decade for yaw, same paper): these are for short cues.
+THRESHOLDS = np.array([0.063, 0.057, 0.154, *np.radians([2.04, 2.07, 1.5])])
 
 
 def otolith_transfer_function() -> tuple[np.ndarray, np.ndarray]:
