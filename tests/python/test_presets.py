@@ -1,11 +1,11 @@
 """Platform presets: "prototype" (what Platform() gives) and "full_scale", a consistently scaled
-rotary 6-RSU; both pass the same physics checks. The preset record (washout, controller,
-limits) through the bindings: the name a platform keeps, the limits and the leg margins.
+rotary 6-RSU; the full-scale one passes the physics checks the C++ tests make on the prototype.
+The preset record (washout, controller, limits) through the bindings: the name a platform
+keeps, the limits and the leg margins.
 
-The physics checks are the key ones of test_platform.py and test_loop.py, written scale-free
-(poses and tolerances in units of the platform's radius and weight) and run on every preset:
-loop closure and forward kinematics, Mbar against the dense projection and SPD, static
-torques against virtual work, energy in free motion, and closed-loop tracking.
+The checks are written scale-free (poses and tolerances in units of the platform's radius and
+weight): loop closure and forward kinematics, Mbar against the dense projection and SPD,
+static torques against virtual work, energy in free motion, and closed-loop tracking.
 """
 
 import numpy as np
@@ -19,8 +19,10 @@ PRESETS = list(hp.Platform.preset_names)
 SCALE = 4.0  # docs/mechanism.md, "Presets": every length of the prototype x4
 
 
-@pytest.fixture(scope="module", params=PRESETS)
+@pytest.fixture(scope="module", params=["full_scale"])
 def p(request):
+    """The physics below on the full-scale preset: the prototype's (Platform()) is proven
+    by the C++ tests (tests/cpp/test_kinematics.cpp, test_dynamics.cpp, test_loop.cpp)."""
     return hp.Platform.preset(request.param)
 
 
@@ -244,6 +246,12 @@ def test_a_full_scale_platform_with_another_cockpit_keeps_its_name_and_washout(t
 # --- limits and leg margins ----------------------------------------------------------------------
 
 
+@pytest.fixture(scope="module", params=PRESETS)
+def each(request):
+    """Both presets: the limits and leg margins are new surface, bound here."""
+    return hp.Platform.preset(request.param)
+
+
 def test_limits_are_read_only_values_changed_through_the_platform(tmp_path):
     p = hp.Platform()
     lim = p.limits
@@ -335,24 +343,24 @@ def _rod_ends(p, u, home_q):
     return lower, upper
 
 
-def test_leg_margins_against_an_independent_route(p):
+def test_leg_margins_against_an_independent_route(each):
     rng = np.random.default_rng(7)
-    lim = p.limits
-    home_q = p.inverse_kinematics(p.home_pose)
+    lim = each.limits
+    home_q = each.inverse_kinematics(each.home_pose)
     beta0 = home_q[6:12]
-    for u in random_poses(p, 20, rng, dx=0.06, da=0.2):
-        v = rng.uniform(-0.3, 0.3, 6) * np.r_[[p.radius / 0.15] * 3, [1.0] * 3]
+    for u in random_poses(each, 20, rng, dx=0.06, da=0.2):
+        v = rng.uniform(-0.3, 0.3, 6) * np.r_[[each.radius / 0.15] * 3, [1.0] * 3]
         tau = rng.uniform(-2, 2, 6) * lim.torque_max
-        m = p.leg_margins(u, tau, v)
-        beta = p.inverse_kinematics(u)[6:12]
+        m = each.leg_margins(u, tau, v)
+        beta = each.inverse_kinematics(u)[6:12]
         d = beta - beta0
         share = np.where(
             d >= 0, d / (lim.crank_angle_max - beta0), -d / (beta0 - lim.crank_angle_min)
         )
         np.testing.assert_allclose(m.crank_angle, share, rtol=1e-12, atol=1e-14)
-        rate = np.abs(p.dependent_rates(u, v)[:6]) / lim.crank_rate_max
+        rate = np.abs(each.dependent_rates(u, v)[:6]) / lim.crank_rate_max
         np.testing.assert_allclose(m.crank_rate, rate, rtol=1e-10, atol=1e-14)
-        lower, upper = _rod_ends(p, u, home_q)
+        lower, upper = _rod_ends(each, u, home_q)
         np.testing.assert_allclose(m.rod_angle_crank * lim.rod_angle_max, lower, atol=1e-9)
         np.testing.assert_allclose(m.rod_angle_platform * lim.rod_angle_max, upper, atol=1e-7)
         np.testing.assert_allclose(m.torque, np.abs(tau) / lim.torque_max, rtol=1e-15)
@@ -361,23 +369,23 @@ def test_leg_margins_against_an_independent_route(p):
         assert m.worst.max() > 0.1  # the check compares something
 
 
-def test_leg_margins_at_rest_default_and_errors(p):
-    tau = p.inverse_dynamics(p.home_pose, np.zeros(6), np.zeros(6))
-    m = p.leg_margins(p.home_pose, tau)
+def test_leg_margins_at_rest_default_and_errors(each):
+    tau = each.inverse_dynamics(each.home_pose, np.zeros(6), np.zeros(6))
+    m = each.leg_margins(each.home_pose, tau)
     assert m.crank_rate.tolist() == [0.0] * 6 and np.abs(m.crank_angle).max() < 1e-12
     with pytest.raises(hp.WorkspaceError, match="leg"):
-        p.leg_margins(p.home_pose + [0, 0, p.radius * 3, 0, 0, 0], tau)
+        each.leg_margins(each.home_pose + [0, 0, each.radius * 3, 0, 0, 0], tau)
     with pytest.raises(ValueError, match="tau must have shape"):
-        p.leg_margins(p.home_pose, np.zeros(5))
+        each.leg_margins(each.home_pose, np.zeros(5))
     with pytest.raises(ValueError, match="u_dot has a non-finite"):
-        p.leg_margins(p.home_pose, tau, [np.nan] * 6)
+        each.leg_margins(each.home_pose, tau, [np.nan] * 6)
 
 
-def test_the_park_pose_settles_every_crank_just_above_the_lower_stop(p):
-    lim = p.limits
-    q = p.inverse_kinematics(lim.park_pose)
+def test_the_park_pose_settles_every_crank_just_above_the_lower_stop(each):
+    lim = each.limits
+    q = each.inverse_kinematics(lim.park_pose)
     np.testing.assert_allclose(q[6:12], lim.crank_angle_max - lim.park_margin, atol=1e-9)
-    assert lim.park_pose[2] < p.home_pose[2] - p.radius  # well below home
+    assert lim.park_pose[2] < each.home_pose[2] - each.radius  # well below home
     np.testing.assert_allclose(lim.park_pose[[0, 1, 3, 4, 5]], 0.0, atol=1e-9)  # symmetric layout
 
 

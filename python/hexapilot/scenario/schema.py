@@ -12,19 +12,23 @@ from pathlib import Path
 
 import numpy as np
 
-from hexapilot.cueing.head import DEFAULT_HEAD
+from hexapilot import _core
 from hexapilot.genes import (
+    AXES,
     DEFAULT_BOUNDS,
     admissible,
     gene_kind,
     gene_names,
     interval_text,
 )
-from hexapilot.tuning.ga import GASettings
+from hexapilot.tuning.settings import GASettings
 
 #: Built-in desired motions (docs/mechanism.md, "Scenarios"), with their default t_span in s.
-BUILTIN_TRAJECTORIES = {"path1": 4.0, "path2": 4.0, "path3": 4.0, "step": 2.0, "twist": 4.0}
-OPTIMIZERS = ("ga", "cmaes")
+BUILTIN_TRAJECTORIES = {
+    name: _core.trajectory(name).default_t_span
+    for name in ("path1", "path2", "path3", "step", "twist")
+}
+"""The built-in trajectories and their default spans [s] (the core's)."""
 
 MAX_POPULATION = int(os.environ.get("HEXAPILOT_MAX_POPULATION", "100000"))
 """Largest ``tuning.population`` a scenario may ask for (about 1 KB of memory per individual
@@ -32,7 +36,7 @@ and generation in Python, and one simulation each): raise it with the environmen
 HEXAPILOT_MAX_POPULATION."""
 
 #: Names of the six task-space axes with their user units (angles in degrees).
-AXIS_NAMES_DEG = ("x_m", "y_m", "z_m", "theta_deg", "phi_deg", "psi_deg")
+AXIS_NAMES_DEG = tuple(f"{a}_m" for a in AXES[:3]) + tuple(f"{a}_deg" for a in AXES[3:])
 
 
 class ScenarioError(ValueError):
@@ -159,8 +163,8 @@ class PilotConfig:
     """
 
     enabled: bool = False
-    delay: float = 0.2
-    lag: float = 0.1
+    delay: float = _core.Pilot().delay
+    lag: float = _core.Pilot().lag
 
 
 @dataclass(frozen=True)
@@ -178,7 +182,7 @@ class TuningConfig(GASettings):
         The seed of the run.
     cost : {"paper", "composite"}
         The cost; when the file does not name one, "paper" (Eq. 39) for one plant and
-        "composite" for robust tuning (:func:`hexapilot.tuning.problem.default_cost`).
+        "composite" for robust tuning (:func:`hexapilot.tuning.controller.default_cost`).
     robust_masses : list of float
         Platform masses [kg] of robust tuning (empty: one plant).
     robust_aggregate : {"worst", "mean"}
@@ -196,6 +200,14 @@ class TuningConfig(GASettings):
     robust_aggregate: str = "worst"
     pilot_aware: bool = False
     bounds: dict[str, tuple[float, float]] = field(default_factory=lambda: dict(DEFAULT_BOUNDS))
+
+
+def _default_head() -> tuple[float, float, float]:
+    """The cueing chain's default head point (loaded with the cueing domain only when a [cueing]
+    table is read: a plain scenario does not load scipy.signal)."""
+    from hexapilot.cueing.head import DEFAULT_HEAD
+
+    return DEFAULT_HEAD
 
 
 @dataclass
@@ -231,7 +243,7 @@ class CueingConfig:
     genes: list[str] | None = None
     tune_controller: bool = False
     aggregate: str = "mean"
-    head: list[float] = field(default_factory=lambda: list(DEFAULT_HEAD))
+    head: list[float] = field(default_factory=lambda: list(_default_head()))
     bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
 
 
@@ -247,7 +259,7 @@ def read_trajectory_csv(path: Path, source: str = "") -> tuple[np.ndarray, np.nd
     source : str
         The scenario naming it (for messages).
     """
-    want = ["t", "x", "y", "z", "theta_deg", "phi_deg", "psi_deg"]
+    want = ["t", *AXES[:3], *(f"{a}_deg" for a in AXES[3:])]
     try:
         with open(path, newline="") as f:
             rows = list(csv.reader(line for line in f if not line.startswith("#")))

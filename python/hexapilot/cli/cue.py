@@ -1,0 +1,257 @@
+"""The commands `hexapilot fly` and `hexapilot cue` (registered by hexapilot.cli).
+
+Compute first, render second: ``cmd_cue`` runs :func:`~hexapilot.cueing.cue`, then writes the
+run folder (REPORT.md, metrics.json, series.npz, motion.csv, figures, an animation).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hexapilot import io as hio
+from hexapilot._core import ClassicalWashout
+from hexapilot.cli.options import add_platform_option, platform_from_arg
+from hexapilot.cueing.chain import cue, default_washout
+from hexapilot.cueing.flight import AIRCRAFT, DEFAULT_MANOEUVRE, MANOEUVRES, fly
+from hexapilot.cueing.motion import AircraftMotion
+from hexapilot.studies import cue as cue_study
+
+
+def register(sub) -> None:
+    """Add the `fly` and `cue` subcommands to an argparse subparsers object.
+
+    Parameters
+    ----------
+    sub : argparse subparsers
+        The ``hexapilot`` parser's subcommands.
+    """
+    p = sub.add_parser(
+        "fly",
+        help="fly a JSBSim manoeuvre and record it to CSV",
+        description="Fly a trimmed manoeuvre in JSBSim (hexapilot[aircraft]) and write the "
+        "motion at the pilot's head (pilot's frame) as CSV (docs/cueing.md).",
+    )
+    _source_options(p, csv=False)
+    p.add_argument("--out", required=True, metavar="FILE.csv")
+    p.add_argument("--overwrite", action="store_true")
+    p.set_defaults(func=cmd_fly)
+
+    p = sub.add_parser(
+        "cue",
+        help="aircraft motion through washout and loop to what the pilot perceives",
+        description="Run the cueing chain (classical washout, closed loop, head motion, "
+        "vestibular models) on a JSBSim manoeuvre or a CSV; write a run folder.",
+    )
+    _source_options(p, csv=True)
+    p.add_argument(
+        "--dt",
+        type=float,
+        default=1e-3,
+        help="loop and washout step [s] (default 0.001)",
+    )
+    p.add_argument("--head", metavar="X,Y,Z", help="head point in the platform's frame [m]")
+    add_platform_option(p, help_tail="; default prototype, with its preset's default washout")
+    _set_option(p)
+    p.add_argument("--no-plots", action="store_true", help="skip figures and the animation")
+    p.add_argument("--no-animation", action="store_true", help="skip the animation only")
+    p.add_argument("--out", required=True, metavar="DIR", help="the run folder to write")
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace DIR if it exists (only once the new run is complete)",
+    )
+    p.set_defaults(func=cmd_cue)
+
+
+def _set_option(p) -> None:
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a washout parameter by its flat name (e.g. hp_frequency_x=3, tilt_rate_limit=0.05; "
+        "SI units) over the platform's default washout; repeatable",
+    )
+
+
+def _source_options(p, csv: bool) -> None:
+    p.add_argument(
+        "--aircraft",
+        choices=sorted(AIRCRAFT),
+        help=f"JSBSim aircraft; alone it flies the {DEFAULT_MANOEUVRE}",
+    )
+    p.add_argument(
+        "--manoeuvre",
+        choices=list(MANOEUVRES),
+        help=f"the manoeuvre (default: {DEFAULT_MANOEUVRE})",
+        default=None,
+    )
+    p.add_argument("--duration", type=float, help="seconds to fly (default: the manoeuvre's)")
+    p.add_argument("--rate", type=float, default=120.0, help="JSBSim rate [Hz] (default 120)")
+    if csv:
+        p.add_argument(
+            "--csv",
+            metavar="FILE.csv",
+            help="recorded motion instead of JSBSim (docs/cueing.md)",
+        )
+
+
+def _motion(args) -> AircraftMotion:
+    csv = getattr(args, "csv", None)
+    if csv and args.aircraft:
+        raise ValueError("give either --csv or --aircraft, not both")
+    if csv:
+        return AircraftMotion.from_csv(csv)
+    if not args.aircraft:
+        raise ValueError(
+            "give --aircraft ("
+            + ", ".join(sorted(AIRCRAFT))
+            + ")"
+            + (" or --csv" if hasattr(args, "csv") else "")
+        )
+    return fly(args.aircraft, args.manoeuvre, duration=args.duration, rate=args.rate)
+
+
+def cmd_fly(args) -> int:
+    """`hexapilot fly`: record a JSBSim manoeuvre to a motion CSV; returns the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (see :func:`register`).
+    """
+    out = Path(args.out)
+    if out.exists() and not args.overwrite:
+        raise ValueError(f"{out} exists (use --overwrite)")
+    m = _motion(args)
+    m.to_csv(out)
+    print(
+        f"{m.source['aircraft']} {m.source['manoeuvre']}: {m.t.size} samples over {m.duration:g} s at "
+        f"{m.source['rate_hz']:g} Hz; wrote {out}"
+    )
+    return 0
+
+
+def washout_from_settings(items, base=None) -> ClassicalWashout:
+    """A ClassicalWashout from NAME=VALUE strings over the flat parameter names.
+
+    Parameters
+    ----------
+    items : sequence of str
+        ``NAME=VALUE`` settings over ``ClassicalWashout.parameter_names``.
+    base : ClassicalWashout, optional
+        The values not set (default ``ClassicalWashout()``).
+    """
+    names = list(ClassicalWashout.parameter_names)
+    v = (ClassicalWashout() if base is None else base).to_vector()
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or name.strip() not in names:
+            raise ValueError(
+                f"--set {item!r}: expected NAME=VALUE with NAME one of {', '.join(names)}"
+            )
+        try:
+            v[names.index(name.strip())] = float(value)
+        except ValueError:
+            raise ValueError(f"--set {item!r}: {value!r} is not a number") from None
+    return ClassicalWashout.from_vector(v)
+
+
+def cmd_cue(args) -> int:
+    """`hexapilot cue`: a manoeuvre or CSV through washout and loop into a run folder.
+
+    Returns the exit code (0 if the run is ok, 1 if it ended with a failure status).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (see :func:`register`).
+    """
+    platform = platform_from_arg(args.platform)
+    washout = washout_from_settings(args.set, default_washout(platform))
+    head = None
+    if args.head:
+        head = [float(x) for x in args.head.split(",")]
+        if len(head) != 3:
+            raise ValueError(f"--head must be X,Y,Z, got {args.head!r}")
+    motion = _motion(args)
+    params = {
+        "source": dict(motion.source),
+        "platform": args.platform or "prototype",
+        "dt": args.dt,
+        "head": head,
+        "washout": dict(zip(ClassicalWashout.parameter_names, map(float, washout.to_vector()))),
+    }
+    meta = hio.make_meta("cue", None, params)
+    with hio.RunFolder(args.out, meta, overwrite=args.overwrite) as run:
+        t0 = time.perf_counter()
+        r = cue(motion, washout=washout, platform=platform, dt=args.dt, head=head)
+        wall = time.perf_counter() - t0
+        motion.to_csv(run.path("motion.csv"))
+        hio.write_json(
+            run.path("metrics.json"),
+            {
+                "status": r.status,
+                "failed_axis": r.failed_axis,
+                "message": r.message,
+                "wall_time_s": wall,
+                **r.metrics.as_dict(),
+            },
+            meta,
+        )
+        series = {
+            k: getattr(r, k)
+            for k in [
+                "t",
+                "u",
+                "u_dot",
+                "u_ddot",
+                "u_d",
+                "u_d_dot",
+                "u_d_ddot",
+                "tau",
+                "aircraft_force",
+                "aircraft_rate",
+                "platform_force",
+                "platform_rate",
+                "perceived_aircraft_force",
+                "perceived_aircraft_rate",
+                "perceived_platform_force",
+                "perceived_platform_rate",
+                "tilt",
+                "tilt_rate",
+                "tilt_target",
+                "ranges",
+            ]
+        }
+        hio.write_npz(run.path("series.npz"), series, meta)
+        figures = []
+        if not args.no_plots and r.t.size > 1:
+            figures = cue_study.write_figures(
+                r, washout, platform, run, meta, animation=not args.no_animation
+            )
+        hio.write_markdown(
+            run.path("REPORT.md"),
+            cue_study.report(
+                r,
+                motion,
+                washout,
+                meta,
+                wall,
+                figures,
+                cue_study.platform_name(platform, args.platform),
+            ),
+            meta,
+        )
+        out = run.out
+    print(
+        f"status {r.status}"
+        + (f" ({r.message})" if r.status != "ok" else "")
+        + f"; cost {r.metrics.cost:.4g}; "
+        f"workspace used up to {np.max(r.metrics.workspace_used):.2f} of the range"
+    )
+    print(f"wrote {out}")
+    return 0 if r.status == "ok" else 1
