@@ -23,6 +23,7 @@ include(GNUInstallDirs)
 # The core: Eigen and the standard library only, no Python.
 add_library(hexapilot_core STATIC
   cpp/src/params.cpp
+  cpp/src/preset.cpp
   cpp/src/kinematics.cpp
   cpp/src/dynamics.cpp
   cpp/src/trajectory.cpp
@@ -121,6 +122,7 @@ if(HEXAPILOT_TESTS)
     tests/cpp/test_lanes.cpp
     tests/cpp/test_washout.cpp
     tests/cpp/test_adaptive.cpp
+    tests/cpp/test_preset.cpp
     tests/cpp/test_packets.cpp
     tests/cpp/test_sequencer.cpp
     tests/cpp/test_adapter.cpp)

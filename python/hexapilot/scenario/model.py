@@ -95,7 +95,7 @@ class Scenario:
 
     # -- builders -------------------------------------------------------------------------
     def make_plant(self, platform_mass: float | None = None):
-        """The plant: Platform.default() with the [plant] overlay (and an optional mass).
+        """The plant: Platform() with the [plant] overlay (and an optional mass).
 
         Parameters
         ----------
@@ -108,7 +108,7 @@ class Scenario:
         return p
 
     def make_model(self):
-        """The controller's model: nominal Platform.default() with the [model] overlay, or the
+        """The controller's model: nominal Platform() with the [model] overlay, or the
         plant itself when ``model.same_as_plant = true``."""
         if self.model_same_as_plant:
             return self.make_plant()
