@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "common.hpp"
+#include "hexapilot/vestibular.hpp"
 #include "hexapilot/washout.hpp"
 
 namespace hexapilot::bindings {
@@ -41,9 +42,53 @@ py::array_t<double, py::array::c_style | py::array::forcecast> rows3(const py::h
   return a;
 }
 
+template <int N>
+py::tuple state_space(const vestibular::StateSpace<N>& s) {
+  py::array_t<double> A({N, N}), B({N, 1}), C({1, N});
+  for (int i = 0; i < N; ++i) {
+    for (int j = 0; j < N; ++j) A.mutable_at(i, j) = s.A(i, j);
+    B.mutable_at(i, 0) = s.B[i];
+    C.mutable_at(0, i) = s.C[i];
+  }
+  return py::make_tuple(A, B, C, s.D);
+}
+
+// The vestibular models' constants and state-space realisations (vestibular.hpp).
+void init_vestibular(py::module_& m) {
+  const auto& o = vestibular::kOtolith;
+  const auto& c = vestibular::kCanal;
+  py::dict oto;
+  oto["K"] = o.K, oto["tau_a"] = o.tau_a, oto["tau_L"] = o.tau_L, oto["tau_S"] = o.tau_S;
+  m.attr("OTOLITH") = oto;
+  py::dict canal;
+  canal["T_L"] = py::make_tuple(c.T_L[0], c.T_L[1], c.T_L[2]), canal["T_S"] = c.T_S, canal["T_a"] = c.T_a;
+  m.attr("CANAL") = canal;
+  py::tuple names(vestibular::kChannels), thresholds(vestibular::kChannels);
+  for (int i = 0; i < vestibular::kChannels; ++i)
+    names[i] = vestibular::kChannelNames[i], thresholds[i] = vestibular::kThresholds[i];
+  m.attr("CHANNELS") = names;
+  m.attr("THRESHOLDS") = thresholds;
+  m.def(
+      "otolith_state_space", [] { return state_space(vestibular::otolith_model()); },
+      "The otolith model K (1 + tau_a s) / ((1 + tau_L s)(1 + tau_S s)) as (A (2, 2), B (2, 1), C (1, 2), "
+      "D): "
+      "x' = A x + B f, perceived = C x + D f (vestibular.hpp).");
+  m.def(
+      "canal_state_space",
+      [](int axis) {
+        if (axis < 0 || axis > 2) throw py::value_error("axis must be 0 (roll), 1 (pitch) or 2 (yaw)");
+        return state_space(vestibular::canal_model(axis));
+      },
+      py::arg("axis"),
+      "The canal model T_L T_a s^2 / ((1 + T_L s)(1 + T_S s)(1 + T_a s)) of axis 0 (roll), 1 (pitch) or 2 "
+      "(yaw) "
+      "as (A (3, 3), B (3, 1), C (1, 3), D) (vestibular.hpp).");
+}
+
 }  // namespace
 
 void init_cueing(py::module_& m) {
+  init_vestibular(m);
   auto cls = py::class_<WashoutParams>(m, "ClassicalWashout", R"doc(
 The classical washout's parameters (Reid and Nahon), validated; see docs/cueing.md.
 

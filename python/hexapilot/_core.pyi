@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['Adaptation', 'ClassicalWashout', 'Controller', 'ForwardKinematicsError', 'ParameterError', 'Pilot', 'Platform', 'SingularConfigurationError', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'cost_weights', 'estimate_count', 'gene_names', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'simd_info', 'trajectory']
+__all__: list[str] = ['Adaptation', 'CANAL', 'CHANNELS', 'ClassicalWashout', 'Controller', 'ForwardKinematicsError', 'OTOLITH', 'ParameterError', 'Pilot', 'Platform', 'SingularConfigurationError', 'THRESHOLDS', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'canal_state_space', 'cost_weights', 'estimate_count', 'gene_names', 'otolith_state_space', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'simd_info', 'trajectory']
 class WorkspaceError(ValueError):
     """
     A pose outside the workspace: the message names the leg(s) and by how much the loop fails to close.
@@ -746,6 +746,10 @@ def adaptation_gene_bounds(name: str) -> list[tuple[float, float]]:
     """
     (low, high) of each augmentation gene of controller `name`, after the outer loop's genes.
     """
+def canal_state_space(axis: typing.SupportsInt | typing.SupportsIndex) -> tuple:
+    """
+    The canal model T_L T_a s^2 / ((1 + T_L s)(1 + T_S s)(1 + T_a s)) of axis 0 (roll), 1 (pitch) or 2 (yaw) as (A (3, 3), B (3, 1), C (1, 3), D) (vestibular.hpp).
+    """
 def cost_weights(platform: Platform) -> numpy.ndarray:
     """
     The weights w_n of Eq. 39: [1, 1, 1, r, r, r] with r the platform radius [m].
@@ -757,6 +761,10 @@ def estimate_count(name: str) -> int:
 def gene_names(kind: str) -> list[str]:
     """
     Names of the genes of 'ctc' (12), 'nct' (16) or an augmented controller (docs/adaptive.md), in order.
+    """
+def otolith_state_space() -> tuple:
+    """
+    The otolith model K (1 + tau_a s) / ((1 + tau_L s)(1 + tau_S s)) as (A (2, 2), B (2, 1), C (1, 2), D): x' = A x + B f, perceived = C x + D f (vestibular.hpp).
     """
 def payload_parameter_names() -> list[str]:
     ...
@@ -782,4 +790,8 @@ def trajectory(name: str, amplitude: typing.Any = None, frequency: typing.Any = 
     t = 0) or "twist" (psi = 0.2 sin(pi t)), about `home` (default u0). amplitude [m or rad] and
     frequency [rad/s] override the scenario's.
     """
+CANAL: dict = {'T_L': (6.1, 5.3, 10.2), 'T_S': 0.1, 'T_a': 30.0}
+CHANNELS: tuple = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
+OTOLITH: dict = {'K': 0.4, 'tau_a': 13.2, 'tau_L': 5.33, 'tau_S': 0.66}
+THRESHOLDS: tuple = (0.17, 0.17, 0.28, 0.05235987755982989, 0.06283185307179587, 0.04537856055185257)
 __version__: str

@@ -59,6 +59,36 @@ def test_otolith_transfer_function_gain_and_corners():
     assert pc.THRESHOLDS.shape == (6,)
 
 
+def test_vestibular_constants_are_the_literature_values():
+    # The published numbers (vestibular.hpp's sources), typed here from the sources, not the code.
+    assert pc.OTOLITH == {"K": 0.4, "tau_a": 13.2, "tau_L": 5.33, "tau_S": 0.66}
+    assert pc.CANAL == {"T_L": (6.1, 5.3, 10.2), "T_S": 0.1, "T_a": 30.0}
+    np.testing.assert_array_equal(pc.THRESHOLDS, [0.17, 0.17, 0.28, *np.radians([3.0, 3.6, 2.6])])
+    assert pc.CHANNELS == ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+def _state_space_response(model, w):
+    A, B, C, D = model
+    return np.array([(C @ np.linalg.solve(1j * wi * np.eye(len(A)) - A, B))[0, 0] + D for wi in w])
+
+
+def test_vestibular_state_space_models_equal_the_transfer_functions():
+    # The core's realisations (used by the MPC's prediction) against the closed-form H(j w).
+    w = np.logspace(-3, 2, 41)
+    np.testing.assert_allclose(
+        _state_space_response(_core.otolith_state_space(), w), _direct_otolith(w), rtol=1e-10
+    )
+    for axis in range(3):
+        np.testing.assert_allclose(
+            _state_space_response(_core.canal_state_space(axis), w),
+            _direct_canal(w, axis),
+            rtol=1e-9,
+            atol=1e-14,
+        )
+    with pytest.raises(ValueError, match="axis"):
+        _core.canal_state_space(3)
+
+
 @pytest.mark.parametrize("axis", [0, 1, 2])
 def test_canal_transfer_function_gain_and_corners(axis):
     num, den = pc.canal_transfer_function(axis)

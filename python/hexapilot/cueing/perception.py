@@ -1,16 +1,14 @@
 """What the pilot's vestibular system perceives: otolith and semicircular-canal models, thresholds.
 
-Transfer functions, s the Laplace variable (as used in motion-cueing work, e.g. Telban and
-Cardullo, NASA CR-2005-213747; numbers from /work/shared/CUEING.md):
+Transfer functions, s the Laplace variable; the constants live in the C++ core
+(cpp/include/hexapilot/vestibular.hpp, with their sources) and are read here from ``_core``:
 
 - Otoliths, perceived over actual specific force, every axis:
-  H_oto(s) = K (1 + tau_a s) / ((1 + tau_L s)(1 + tau_S s)), K = 0.4, tau_a = 13.2 s,
-  tau_L = 5.33 s, tau_S = 0.66 s (Young and Meiry). Static gain K; a zero at 1/tau_a and
-  poles at 1/tau_L, 1/tau_S rad/s.
-- Semicircular canals, perceived over actual angular velocity, per axis:
-  H_scc(s) = T_L T_a s^2 / ((1 + T_L s)(1 + T_S s)(1 + T_a s)), T_L = 6.1 s (roll),
-  5.3 s (pitch), 10.2 s (yaw), T_S = 0.1 s, T_a = 30 s (adaptation). Zero static gain, a
-  pass band of gain about 1 between 1/T_L and 1/T_S.
+  H_oto(s) = K (1 + tau_a s) / ((1 + tau_L s)(1 + tau_S s)) (Young and Meiry). Static gain K;
+  a zero at 1/tau_a and poles at 1/tau_L, 1/tau_S rad/s.
+- Semicircular canals, perceived over actual angular velocity, per axis (roll, pitch, yaw):
+  H_scc(s) = T_L T_a s^2 / ((1 + T_L s)(1 + T_S s)(1 + T_a s)), T_L per axis, T_a the
+  adaptation. Zero static gain, a pass band of gain about 1 between 1/T_L and 1/T_S.
 
 Both are simulated as cascades of first-order sections, each discretised by the bilinear
 (Tustin) transform at the series' step, started in steady state for the first sample (the
@@ -22,16 +20,17 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal
 
-#: Young and Meiry's otolith model.
-OTOLITH = {"K": 0.4, "tau_a": 13.2, "tau_L": 5.33, "tau_S": 0.66}
-#: Semicircular canals: T_L per axis (roll, pitch, yaw) [s], T_S, T_a [s].
-CANAL = {"T_L": (6.1, 5.3, 10.2), "T_S": 0.1, "T_a": 30.0}
+from hexapilot import _core
+
+#: Young and Meiry's otolith model: K [-], tau_a, tau_L, tau_S [s] (vestibular.hpp).
+OTOLITH = dict(_core.OTOLITH)
+#: Semicircular canals: T_L per axis (roll, pitch, yaw) [s], T_S, T_a [s] (vestibular.hpp).
+CANAL = dict(_core.CANAL)
 #: Channels of a perceived series: specific force x, y, z, then rates roll, pitch, yaw.
-CHANNELS = ("x", "y", "z", "roll", "pitch", "yaw")
-#: Perception thresholds per channel: 0.17, 0.17, 0.28 m/s^2 and 3.0, 3.6, 2.6 deg/s, as tabulated
-#: in the motion-cueing literature (CUEING.md; Benson et al. 1989, Aviat. Space Environ. Med.
-#: 60:205, measured 2.04, 2.07 and 1.5 deg/s for x, y, z rotation at 0.3 Hz).
-THRESHOLDS = np.array([0.17, 0.17, 0.28, *np.radians([3.0, 3.6, 2.6])])
+CHANNELS = tuple(_core.CHANNELS)
+#: Perception thresholds per channel (specific force x, y, z [m/s^2], then rates [rad/s]), as
+#: tabulated in the motion-cueing literature (vestibular.hpp has the values and their sources).
+THRESHOLDS = np.array(_core.THRESHOLDS, dtype=float)
 
 
 def otolith_transfer_function() -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,97 @@
+// The pilot's vestibular system as motion cueing models it: the otolith and semicircular-canal
+// transfer functions (constants and continuous-time state-space realisations) and the perception
+// thresholds. The single owner of these numbers: Python (hexapilot.cueing.perception) reads them
+// through the bindings, and the model-predictive washout (mpc.hpp) predicts with the same models.
+//
+// Transfer functions, s the Laplace variable, per axis of the pilot's frame (x forward, y left,
+// z up), as used in motion-cueing work (e.g. Telban and Cardullo, NASA CR-2005-213747):
+//   otoliths, perceived over actual specific force, every axis:
+//     H_oto(s) = K (1 + tau_a s) / ((1 + tau_L s)(1 + tau_S s))
+//     static gain K; a zero at 1/tau_a, poles at 1/tau_L and 1/tau_S [rad/s];
+//   semicircular canals, perceived over actual angular velocity, per axis (roll, pitch, yaw):
+//     H_scc(s) = T_L T_a s^2 / ((1 + T_L s)(1 + T_S s)(1 + T_a s))
+//     zero static gain, a pass band of gain about 1 between 1/T_L and 1/T_S [rad/s].
+// Sources of the numbers: Young and Meiry's otolith model (Young and Meiry 1968, "A revised dynamic
+// otolith model", Aerospace Medicine 39:606); the canal time constants and the thresholds as
+// tabulated in the motion-cueing literature (taken from the project's CUEING.md notes, not
+// confirmed against a stored copy of the sources); Benson et al. (1989, Aviat. Space Environ. Med.
+// 60:205, confirmed) measured lower rotation thresholds, 2.04, 2.07 and 1.5 deg/s about x, y and z.
+//
+// State-space realisations: each model is the cascade of first-order sections that
+// hexapilot.cueing.perception simulates (its states are the sections' low-pass states), so
+// x' = A x + B v, y = C x (D = 0: both models are strictly proper).
+#pragma once
+
+#include <array>
+#include <stdexcept>
+
+#include "hexapilot/params.hpp"  // kDeg
+#include "hexapilot/types.hpp"
+
+namespace hexapilot::vestibular {
+
+// Young and Meiry's otolith model.
+struct OtolithConstants {
+  double K;      // static gain, perceived over actual specific force [-]
+  double tau_a;  // lead time constant (the zero) [s]
+  double tau_L;  // long lag time constant [s]
+  double tau_S;  // short lag time constant [s]
+};
+constexpr OtolithConstants kOtolith{0.4, 13.2, 5.33, 0.66};
+
+// Semicircular canals.
+struct CanalConstants {
+  std::array<double, 3> T_L;  // long time constant per axis (roll, pitch, yaw) [s]
+  double T_S;                 // short time constant [s]
+  double T_a;                 // adaptation time constant [s]
+};
+constexpr CanalConstants kCanal{{6.1, 5.3, 10.2}, 0.1, 30.0};
+
+// Channels of a perceived series: specific force x, y, z, then angular velocity roll, pitch, yaw.
+constexpr int kChannels = 6;
+constexpr std::array<const char*, kChannels> kChannelNames = {"x", "y", "z", "roll", "pitch", "yaw"};
+
+// Perception thresholds per channel: 0.17, 0.17, 0.28 m/s^2 (specific force x, y, z) and 3.0,
+// 3.6, 2.6 deg/s (roll, pitch, yaw) [m/s^2, rad/s], as tabulated in the motion-cueing literature
+// (see the sources above). They apply to the perceived series (after K for the otoliths).
+constexpr std::array<double, kChannels> kThresholds = {0.17, 0.17, 0.28, 3.0 * kDeg, 3.6 * kDeg, 2.6 * kDeg};
+
+// A single-input single-output continuous-time model x' = A x + B v, y = C x + D v.
+template <int N>
+struct StateSpace {
+  Eigen::Matrix<double, N, N> A;
+  Eigen::Matrix<double, N, 1> B;
+  Eigen::Matrix<double, 1, N> C;
+  double D = 0.0;
+};
+constexpr int kOtolithStates = 2;
+constexpr int kCanalStates = 3;
+
+// H_oto as K (1 + tau_a s) / (1 + tau_L s) then 1 / (1 + tau_S s). States: x1, the first section's
+// low-pass of v (tau_L x1' = v - x1, its output K (tau_a/tau_L) v + K (1 - tau_a/tau_L) x1); x2, the
+// perceived force (tau_S x2' = that output - x2). Steady state under a constant v: x1 = v, x2 = K v.
+inline StateSpace<kOtolithStates> otolith_model() {
+  const OtolithConstants& o = kOtolith;
+  StateSpace<kOtolithStates> m;
+  m.A << -1.0 / o.tau_L, 0.0, o.K * (1.0 - o.tau_a / o.tau_L) / o.tau_S, -1.0 / o.tau_S;
+  m.B << 1.0 / o.tau_L, o.K * o.tau_a / (o.tau_L * o.tau_S);
+  m.C << 0.0, 1.0;
+  return m;
+}
+
+// H_scc of axis 0 (roll), 1 (pitch) or 2 (yaw; another axis throws std::out_of_range) as T_L s / (1 + T_L s),
+// then T_a s / (1 + T_a s), then 1 / (1 + T_S s). States: x1, x2 the two high-passes' low-pass states (T_L
+// x1' = v - x1, the output v - x1; T_a x2' = v - x1 - x2, the output v - x1 - x2); x3, the perceived rate
+// (T_S x3' = v - x1 - x2 - x3). Steady state under a constant v: x1 = v, x2 = x3 = 0.
+inline StateSpace<kCanalStates> canal_model(int axis) {
+  const CanalConstants& c = kCanal;
+  if (axis < 0 || axis > 2) throw std::out_of_range("canal axis must be 0 (roll), 1 (pitch) or 2 (yaw)");
+  const double T_L = c.T_L[axis];
+  StateSpace<kCanalStates> m;
+  m.A << -1.0 / T_L, 0.0, 0.0, -1.0 / c.T_a, -1.0 / c.T_a, 0.0, -1.0 / c.T_S, -1.0 / c.T_S, -1.0 / c.T_S;
+  m.B << 1.0 / T_L, 1.0 / c.T_a, 1.0 / c.T_S;
+  m.C << 0.0, 0.0, 1.0;
+  return m;
+}
+
+}  // namespace hexapilot::vestibular
