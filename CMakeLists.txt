@@ -31,7 +31,13 @@ add_library(hexapilot_core STATIC
   cpp/src/loop.cpp
   cpp/src/batch.cpp
   cpp/src/lanes.cpp
-  cpp/src/washout.cpp)
+  cpp/src/washout.cpp
+  cpp/src/vestibular.cpp
+  cpp/src/cueing.cpp)
+# The cueing stages after the platform round every operation as the NumPy and SciPy reference
+# does (tests/reference/cueing_reference.py): no fused multiply-adds there, so the vestibular
+# filters' slow poles do not accumulate a difference and the compensated sums stay exact.
+set_source_files_properties(cpp/src/vestibular.cpp cpp/src/cueing.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_include_directories(hexapilot_core PUBLIC cpp/include)
 target_link_libraries(hexapilot_core PUBLIC Eigen3::Eigen Threads::Threads)
 # -Wno-maybe-uninitialized: GCC 12 false positives inside its own AVX-512 intrinsics headers.
@@ -95,6 +101,7 @@ if(HEXAPILOT_TESTS)
     tests/cpp/test_loop.cpp
     tests/cpp/test_lanes.cpp
     tests/cpp/test_washout.cpp
+    tests/cpp/test_cueing.cpp
     tests/cpp/test_adaptive.cpp)
   target_link_libraries(hexapilot_tests PRIVATE hexapilot_core GTest::gtest_main)
   include(GoogleTest)

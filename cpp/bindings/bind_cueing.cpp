@@ -1,10 +1,12 @@
 // Python binding of the classical washout (washout.hpp): its validated parameters and one run over
-// a sampled aircraft motion. The run releases the GIL.
+// a sampled aircraft motion; and the cueing stages after the platform (cueing.hpp, vestibular.hpp)
+// over whole series. The runs release the GIL.
 #include <algorithm>
 #include <iterator>
 #include <stdexcept>
 
 #include "common.hpp"
+#include "cueing_common.hpp"
 #include "hexapilot/vestibular.hpp"
 #include "hexapilot/washout.hpp"
 
@@ -303,6 +305,117 @@ rot_frequency, rot_damping : (3,) [rad/s], [-], > 0
       },
       py::arg("dt"), py::arg("u"), py::arg("u_dot"), py::arg("u_ddot"),
       "A Trajectory of kind 'sampled' (held acceleration between samples t_k = k dt).");
+
+  // The stages after the platform (cueing.hpp, vestibular.hpp), over whole series.
+  {
+    py::tuple names(kPoseAxes);
+    for (int i = 0; i < kPoseAxes; ++i) names[i] = pose_axis_names()[i];
+    m.attr("POSE_AXES") = names;
+  }
+  m.def(
+      "workspace_ranges",
+      [](const Platform& p, double tolerance) {
+        AxisRanges r;
+        try {
+          r = workspace_ranges(p, tolerance);
+        } catch (const std::invalid_argument& e) {
+          throw py::value_error(e.what());
+        }
+        return array_of(r);
+      },
+      py::arg("platform"), py::arg("tolerance") = 1e-4,
+      "Pure-axis ranges about home, (6, 2) [lower < 0, upper > 0] per pose axis [m, rad]: bisection on\n"
+      "inverse kinematics along each axis of u alone, up to 1 m or 1 rad, to `tolerance`.");
+  m.def(
+      "head_motion",
+      [](const py::object& u, const py::object& u_dot, const py::object& u_ddot, const py::object& head,
+         double gravity) {
+        auto a = rows_of(u, "u", 6);
+        auto b = rows_of(u_dot, "u_dot", 6, a.shape(0));
+        auto c = rows_of(u_ddot, "u_ddot", 6, a.shape(0));
+        const Vec3 h = as_vector<3>(head, "head");
+        std::unique_ptr<HeadMotion> hm;
+        try {
+          hm = std::make_unique<HeadMotion>(h, gravity);
+        } catch (const std::invalid_argument& e) {
+          throw py::value_error(e.what());
+        }
+        const py::ssize_t n = a.shape(0);
+        py::array_t<double> f({n, py::ssize_t(3)}), w({n, py::ssize_t(3)});
+        const double *pa = a.data(), *pb = b.data(), *pc = c.data();
+        double *pf = f.mutable_data(), *pw = w.mutable_data();
+        {
+          py::gil_scoped_release release;
+          for (py::ssize_t k = 0; k < n; ++k) {
+            Vec6 x, y, z;
+            for (int i = 0; i < 6; ++i) x[i] = pa[6 * k + i], y[i] = pb[6 * k + i], z[i] = pc[6 * k + i];
+            Vec3 fo, wo;
+            hm->evaluate(x, y, z, fo, wo);
+            for (int i = 0; i < 3; ++i) pf[3 * k + i] = fo[i], pw[3 * k + i] = wo[i];
+          }
+        }
+        return py::make_tuple(f, w);
+      },
+      py::arg("u"), py::arg("u_dot"), py::arg("u_ddot"), py::arg("head"), py::arg("gravity"),
+      "Specific force and angular velocity at the head, pilot's frame: (N, 3) each (cueing.hpp's "
+      "HeadMotion).");
+  m.def(
+      "perceive",
+      [](double dt, const py::object& force, const py::object& rate) {
+        auto f = rows_of(force, "specific_force", 3);
+        auto r = rows_of(rate, "angular_velocity", 3, f.shape(0));
+        std::unique_ptr<vestibular::Perception> per;
+        try {
+          per = std::make_unique<vestibular::Perception>(dt);
+        } catch (const std::invalid_argument& e) {
+          throw py::value_error(e.what());
+        }
+        const py::ssize_t n = f.shape(0);
+        py::array_t<double> pf({n, py::ssize_t(3)}), pw({n, py::ssize_t(3)});
+        const double *a = f.data(), *b = r.data();
+        double *x = pf.mutable_data(), *y = pw.mutable_data();
+        {
+          py::gil_scoped_release release;
+          for (py::ssize_t k = 0; k < n; ++k) {
+            const Vec3 fk(a[3 * k], a[3 * k + 1], a[3 * k + 2]), wk(b[3 * k], b[3 * k + 1], b[3 * k + 2]);
+            if (k == 0) per->reset(fk, wk);
+            Vec3 po, qo;
+            per->step(fk, wk, po, qo);
+            for (int i = 0; i < 3; ++i) x[3 * k + i] = po[i], y[3 * k + i] = qo[i];
+          }
+        }
+        return py::make_tuple(pf, pw);
+      },
+      py::arg("dt"), py::arg("specific_force"), py::arg("angular_velocity"),
+      "The otolith and canal models on (N, 3) series at step dt, from steady state for the first sample\n"
+      "(vestibular.hpp's Perception): (perceived_force, perceived_rate), (N, 3) each.");
+  m.def(
+      "cueing_metrics",
+      [](double dt, const py::object& pa, const py::object& ps, const py::object& u, const py::object& home,
+         const py::object& ranges, const py::object& tau, bool ok) {
+        auto a = rows_of(pa, "perceived_aircraft", 6);
+        const py::ssize_t n = a.shape(0);
+        auto s = rows_of(ps, "perceived_platform", 6, n);
+        auto q = rows_of(u, "u", 6, n);
+        auto t = rows_of(tau, "tau", 6, n);
+        std::unique_ptr<CueingScore> score;
+        try {
+          score = std::make_unique<CueingScore>(as_vector<6>(home, "home"), ranges_of(ranges), dt);
+        } catch (const std::invalid_argument& e) {
+          throw py::value_error(e.what());
+        }
+        for (py::ssize_t k = 0; k < n; ++k) {
+          Vec6 x, y, z, w;
+          for (int i = 0; i < 6; ++i)
+            x[i] = a.at(k, i), y[i] = s.at(k, i), z[i] = q.at(k, i), w[i] = t.at(k, i);
+          score->add(x, y, z, w);
+        }
+        return metrics_dict(score->result(ok));
+      },
+      py::arg("dt"), py::arg("perceived_aircraft"), py::arg("perceived_platform"), py::arg("u"),
+      py::arg("home"), py::arg("ranges"), py::arg("tau"), py::arg("ok"),
+      "The metrics of a run (cueing.hpp's CueingScore) over (N, 6) series at step dt: a dict of rms_error,\n"
+      "false_cue_time, correlation, workspace_used, peak_torque (6,), duration, cost, samples.");
 }
 
 }  // namespace hexapilot::bindings

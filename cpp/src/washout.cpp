@@ -96,14 +96,179 @@ void validate_washout(const WashoutParams& w) {
   }
 }
 
-void run_washout(const WashoutParams& w, const Vec6& home, double g, double h, const double* force,
-                 const double* rate, int samples, WashoutSeries& out) {
+const char* stage_status_name(StageStatus s) {
+  switch (s) {
+    case StageStatus::ok:
+      return "ok";
+    case StageStatus::non_finite_input:
+      return "non_finite_input";
+    case StageStatus::not_reset:
+      return "not_reset";
+    case StageStatus::finished:
+      return "finished";
+  }
+  return "unknown";
+}
+
+namespace {
+
+bool finite(const AircraftSample& s) { return s.force.allFinite() && s.rate.allFinite(); }
+
+}  // namespace
+
+ClassicalWashout::ClassicalWashout(const WashoutParams& w, const Vec6& home, double g, double h)
+    : w_(w), home_(home), g_(g), h_(h) {
   validate_washout(w);
   if (!(std::isfinite(h) && h > 0.0)) throw std::invalid_argument("washout dt must be finite and > 0");
   if (h > w.tilt_servo_time)
     throw std::invalid_argument("washout.tilt_servo_time must be >= dt (" + std::to_string(h) +
                                 " s), or the tilt-rate limit cannot hold");
   if (!(std::isfinite(g) && g > 0.0)) throw std::invalid_argument("gravity must be > 0");
+  if (!home.allFinite()) throw std::invalid_argument("the washout's home pose must be finite");
+  // Translational high-pass per axis: den(s) = (s^2 + 2 zeta w_n s + w_n^2)(s + w_b)
+  // = s^3 + d2 s^2 + d1 s + d0; states z (Z = A_in / den), p = z', v = z''; a = z''' (p = s Z).
+  for (int i = 0; i < 3; ++i) {
+    const double wn = w.hp_frequency[i], ze = w.hp_damping[i], wb = w.hp_break[i];
+    d2_[i] = 2.0 * ze * wn + wb, d1_[i] = wn * wn + 2.0 * ze * wn * wb, d0_[i] = wn * wn * wb;
+  }
+  // Rotational high-pass per Euler axis (theta, phi, psi) <- (pitch, roll, yaw): angle'' = alpha -
+  // 2 zeta_r w_r angle' - w_r^2 angle, with alpha = dW/dt (beta_hp = s / den W = alpha / den).
+  const int rot_axis[3] = {1, 0, 2};  // u[3 + j] is driven by pilot-frame axis rot_axis[j]
+  for (int j = 0; j < 3; ++j) {
+    const int a = rot_axis[j];
+    r1_[j] = 2.0 * w.rot_damping[a] * w.rot_frequency[a], r0_[j] = w.rot_frequency[a] * w.rot_frequency[a];
+  }
+  k_r_ = 1.0 / w.tilt_servo_time, k_th_ = 0.25 * k_r_;  // servo: s^2 + k_r s + k_r k_th, critical
+  s_lim_ = std::sin(w.tilt_limit);
+  pose_ = home;
+}
+
+// Scaled and limited inputs.
+Vec3 ClassicalWashout::scaled_force(const AircraftSample& s) const {
+  const Vec3 ez(0.0, 0.0, 1.0);
+  const Vec3 dev =
+      (w_.force_scale.cwiseProduct(s.force - g_ * ez)).cwiseMax(-w_.force_limit).cwiseMin(w_.force_limit);
+  return Vec3(g_ * ez + dev);
+}
+
+Vec3 ClassicalWashout::scaled_rate(const AircraftSample& s) const {
+  return Vec3(w_.rate_scale.cwiseProduct(s.rate).cwiseMax(-w_.rate_limit).cwiseMin(w_.rate_limit));
+}
+
+// Tilt target from the low-pass state (x, x_dot) of one axis: sign -1 for pitch, +1 for roll.
+void ClassicalWashout::target(double x, double x_dot, double sign, double& ang, double& ang_dot) const {
+  const double r = x / g_;
+  if (r >= s_lim_ || r <= -s_lim_) {
+    ang = sign * std::copysign(w_.tilt_limit, r), ang_dot = 0.0;
+  } else {
+    ang = sign * std::asin(r), ang_dot = sign * x_dot / std::sqrt(g_ * g_ - x * x);
+  }
+}
+
+void ClassicalWashout::update_pose() {
+  Vec6 uk = home_;
+  uk.head<3>() += p_;
+  uk[3] += tilt_[0] + hb_[0], uk[4] += tilt_[1] + hb_[1], uk[5] += hb_[2];
+  pose_ = uk;
+  platform_rotation(uk, R_p_, E_);
+}
+
+StageStatus ClassicalWashout::reset(const AircraftSample& first) {
+  if (!finite(first)) return StageStatus::non_finite_input;
+  // Steady state for the first sample: a = 0 with z = a_in / d0; the low-pass at its input; the
+  // tilt at its target; the rotational channel at rest (its input is the rate's derivative).
+  const Vec3 ez(0.0, 0.0, 1.0);
+  fk_ = scaled_force(first);
+  wk_ = scaled_rate(first);
+  p_.setZero(), v_.setZero(), hb_.setZero(), hb_dot_.setZero();
+  lx_[0] = fk_.x(), lx_[1] = fk_.y(), lxd_[0] = lxd_[1] = 0.0;
+  double ttd;
+  target(lx_[0], 0.0, -1.0, tilt_[0], ttd);
+  target(lx_[1], 0.0, +1.0, tilt_[1], ttd);
+  tilt_dot_[0] = tilt_dot_[1] = 0.0;
+  update_pose();  // at p = 0, hb = 0: home with the trim's tilt
+  z_ = (R_p_ * fk_ - g_ * ez).cwiseQuotient(d0_);
+  trace_ = WashoutTrace();
+  k_ = 0;
+  started_ = true, done_ = false;
+  return StageStatus::ok;
+}
+
+void ClassicalWashout::emit(const Vec3& dw, Desired& out) {
+  const Vec3 ez(0.0, 0.0, 1.0);
+  // Translational: a_in in the inertial frame, high-passed acceleration a_p.
+  const Vec3 a_in = R_p_ * fk_ - g_ * ez;
+  a_ = a_in - d2_.cwiseProduct(v_) - d1_.cwiseProduct(p_) - d0_.cwiseProduct(z_);
+
+  // Tilt: low-pass, target, servo with its rate limit. The commanded rate r lies within
+  // +-tilt_rate_limit and tilt_dot moves towards it by the fraction h k_r <= 1 per step, so
+  // tilt_dot stays within the limit (and is linear in between).
+  const double lw = w_.tilt_frequency, lz = w_.tilt_damping;
+  double tt[2], ttd[2];
+  for (int i = 0; i < 2; ++i) {
+    const double fin = i == 0 ? fk_.x() : fk_.y();
+    la_[i] = lw * lw * (fin - lx_[i]) - 2.0 * lz * lw * lxd_[i];
+    target(lx_[i], lxd_[i], i == 0 ? -1.0 : 1.0, tt[i], ttd[i]);
+    const double r = std::clamp(ttd[i] + k_th_ * (tt[i] - tilt_[i]), -w_.tilt_rate_limit, w_.tilt_rate_limit);
+    ta_[i] = k_r_ * (r - tilt_dot_[i]);
+  }
+
+  // Rotational: the Euler-rate derivative of the scaled rate over [t_k, t_k+1), high-passed.
+  const Vec3 euler_alpha = E_.partialPivLu().solve(R_p_ * dw);  // E^-1 R_p w~_dot: (theta, phi, psi)
+  ra_ = euler_alpha - r1_.cwiseProduct(hb_dot_) - r0_.cwiseProduct(hb_);
+
+  // Sample k: pose, rate and the acceleration held over [t_k, t_k+1). Written element by
+  // element: GCC 12's -Warray-bounds misreads Eigen's packet copy of a Vec3 into a Vec6 on
+  // AVX2-only targets (-march=znver1).
+  out.u = pose_;
+  for (int i = 0; i < 3; ++i) out.u_dot[i] = v_[i], out.u_ddot[i] = a_[i];
+  out.u_dot[3] = tilt_dot_[0] + hb_dot_[0], out.u_dot[4] = tilt_dot_[1] + hb_dot_[1],
+  out.u_dot[5] = hb_dot_[2];
+  out.u_ddot[3] = ta_[0] + ra_[0], out.u_ddot[4] = ta_[1] + ra_[1], out.u_ddot[5] = ra_[2];
+  trace_.force_scaled = fk_;
+  for (int i = 0; i < 2; ++i)
+    trace_.tilt_target[i] = tt[i], trace_.tilt[i] = tilt_[i], trace_.tilt_rate[i] = tilt_dot_[i];
+}
+
+void ClassicalWashout::advance() {
+  const double h = h_;
+  for (int i = 0; i < 3; ++i) {
+    z_[i] += p_[i] * h + 0.5 * v_[i] * h * h + a_[i] * h * h * h / 6.0;
+    integrate(p_[i], v_[i], a_[i], h);
+    integrate(hb_[i], hb_dot_[i], ra_[i], h);
+  }
+  for (int i = 0; i < 2; ++i) {
+    integrate(lx_[i], lxd_[i], la_[i], h);
+    integrate(tilt_[i], tilt_dot_[i], ta_[i], h);
+  }
+}
+
+StageStatus ClassicalWashout::step(const AircraftSample& next, Desired& out) {
+  if (!started_) return StageStatus::not_reset;
+  if (done_) return StageStatus::finished;
+  if (!finite(next)) return StageStatus::non_finite_input;
+  const Vec3 w_next = scaled_rate(next);
+  const Vec3 f_next = scaled_force(next);
+  emit(Vec3((w_next - wk_) / h_), out);
+  advance();
+  fk_ = f_next, wk_ = w_next;
+  ++k_;
+  update_pose();
+  return StageStatus::ok;
+}
+
+StageStatus ClassicalWashout::finish(Desired& out) {
+  if (!started_) return StageStatus::not_reset;
+  if (done_) return StageStatus::finished;
+  emit(Vec3::Zero(), out);
+  ++k_;
+  done_ = true;
+  return StageStatus::ok;
+}
+
+void run_washout(const WashoutParams& w, const Vec6& home, double g, double h, const double* force,
+                 const double* rate, int samples, WashoutSeries& out) {
+  ClassicalWashout stage(w, home, g, h);  // validates
   if (samples < 2) throw std::invalid_argument("the washout needs at least two samples");
   for (int k = 0; k < samples; ++k)
     for (int i = 0; i < 3; ++i)
@@ -113,124 +278,27 @@ void run_washout(const WashoutParams& w, const Vec6& home, double g, double h, c
   out.u.resize(n, 6), out.u_dot.resize(n, 6), out.u_ddot.resize(n, 6);
   out.force_scaled.resize(n, 3), out.tilt_target.resize(n, 2), out.tilt.resize(n, 2),
       out.tilt_rate.resize(n, 2);
-
-  const Vec3 ez(0.0, 0.0, 1.0);
-  // Scaled and limited inputs at sample k.
-  auto scaled_force = [&](int k) {
-    const Vec3 f(force[3 * k], force[3 * k + 1], force[3 * k + 2]);
-    const Vec3 dev =
-        (w.force_scale.cwiseProduct(f - g * ez)).cwiseMax(-w.force_limit).cwiseMin(w.force_limit);
-    return Vec3(g * ez + dev);
+  auto sample = [&](int k) {
+    AircraftSample s;
+    s.force = Vec3(force[3 * k], force[3 * k + 1], force[3 * k + 2]);
+    s.rate = Vec3(rate[3 * k], rate[3 * k + 1], rate[3 * k + 2]);
+    return s;
   };
-  auto scaled_rate = [&](int k) {
-    const Vec3 r(rate[3 * k], rate[3 * k + 1], rate[3 * k + 2]);
-    return Vec3(w.rate_scale.cwiseProduct(r).cwiseMax(-w.rate_limit).cwiseMin(w.rate_limit));
-  };
-  // Tilt target from the low-pass state (x, x_dot) of one axis: sign -1 for pitch, +1 for roll.
-  const double s_lim = std::sin(w.tilt_limit);
-  auto target = [&](double x, double x_dot, double sign, double& ang, double& ang_dot) {
-    const double r = x / g;
-    if (r >= s_lim || r <= -s_lim) {
-      ang = sign * std::copysign(w.tilt_limit, r), ang_dot = 0.0;
-    } else {
-      ang = sign * std::asin(r), ang_dot = sign * x_dot / std::sqrt(g * g - x * x);
-    }
-  };
-
-  // Translational high-pass per axis: den(s) = (s^2 + 2 zeta w_n s + w_n^2)(s + w_b)
-  // = s^3 + d2 s^2 + d1 s + d0; states z (Z = A_in / den), p = z', v = z''; a = z''' (p = s Z).
-  Vec3 d2, d1, d0;
-  for (int i = 0; i < 3; ++i) {
-    const double wn = w.hp_frequency[i], ze = w.hp_damping[i], wb = w.hp_break[i];
-    d2[i] = 2.0 * ze * wn + wb, d1[i] = wn * wn + 2.0 * ze * wn * wb, d0[i] = wn * wn * wb;
-  }
-  // Rotational high-pass per Euler axis (theta, phi, psi) <- (pitch, roll, yaw): angle'' = alpha -
-  // 2 zeta_r w_r angle' - w_r^2 angle, with alpha = dW/dt (beta_hp = s / den W = alpha / den).
-  const int rot_axis[3] = {1, 0, 2};  // u[3 + j] is driven by pilot-frame axis rot_axis[j]
-  Vec3 r1, r0;
-  for (int j = 0; j < 3; ++j) {
-    const int a = rot_axis[j];
-    r1[j] = 2.0 * w.rot_damping[a] * w.rot_frequency[a], r0[j] = w.rot_frequency[a] * w.rot_frequency[a];
-  }
-  const double lw = w.tilt_frequency, lz = w.tilt_damping;
-  const double k_r = 1.0 / w.tilt_servo_time, k_th = 0.25 * k_r;  // servo: s^2 + k_r s + k_r k_th, critical
-
-  // Steady state for the first sample: a = 0 with z = a_in / d0; the low-pass at its input; the tilt
-  // at its target; the rotational channel at rest (its input is the rate's derivative).
-  Vec3 z, p = Vec3::Zero(), v = Vec3::Zero();
-  Vec3 f0 = scaled_force(0);
-  double lx[2] = {f0.x(), f0.y()}, lxd[2] = {0.0, 0.0};
-  double tilt[2], tilt_dot[2] = {0.0, 0.0}, tt[2], ttd[2];
-  target(lx[0], 0.0, -1.0, tt[0], ttd[0]);
-  target(lx[1], 0.0, +1.0, tt[1], ttd[1]);
-  tilt[0] = tt[0], tilt[1] = tt[1];
-  Vec3 hb = Vec3::Zero(), hb_dot = Vec3::Zero();  // rotational high-pass angles (theta, phi, psi)
-  Mat3 R_p, E;
-  {
-    Vec6 u0 = home;
-    u0[3] += tilt[0], u0[4] += tilt[1];
-    platform_rotation(u0, R_p, E);
-    z = (R_p * f0 - g * ez).cwiseQuotient(d0);
-  }
-
-  Vec3 w_next = scaled_rate(0);
+  stage.reset(sample(0));
+  Desired r;
   for (int k = 0; k < samples; ++k) {
-    // The pose at t_k, and R_p, E there.
-    Vec6 uk = home;
-    uk.head<3>() += p;
-    uk[3] += tilt[0] + hb[0], uk[4] += tilt[1] + hb[1], uk[5] += hb[2];
-    platform_rotation(uk, R_p, E);
-    const Vec3 fk = k == 0 ? f0 : scaled_force(k);
-    const Vec3 wk = w_next;
-    if (k + 1 < samples) w_next = scaled_rate(k + 1);
-
-    // Translational: a_in in the inertial frame, high-passed acceleration a_p.
-    const Vec3 a_in = R_p * fk - g * ez;
-    const Vec3 a = a_in - d2.cwiseProduct(v) - d1.cwiseProduct(p) - d0.cwiseProduct(z);
-
-    // Tilt: low-pass, target, servo with its rate limit. The commanded rate r lies within
-    // +-tilt_rate_limit and tilt_dot moves towards it by the fraction h k_r <= 1 per step, so
-    // tilt_dot stays within the limit (and is linear in between).
-    double la[2], ta[2];
-    for (int i = 0; i < 2; ++i) {
-      const double fin = i == 0 ? fk.x() : fk.y();
-      la[i] = lw * lw * (fin - lx[i]) - 2.0 * lz * lw * lxd[i];
-      target(lx[i], lxd[i], i == 0 ? -1.0 : 1.0, tt[i], ttd[i]);
-      const double r = std::clamp(ttd[i] + k_th * (tt[i] - tilt[i]), -w.tilt_rate_limit, w.tilt_rate_limit);
-      ta[i] = k_r * (r - tilt_dot[i]);
-    }
-
-    // Rotational: Euler-rate derivative alpha of the scaled rate over [t_k, t_k+1), high-passed.
-    const Vec3 dw = k + 1 < samples ? Vec3((w_next - wk) / h) : Vec3::Zero();
-    const Vec3 euler_alpha = E.partialPivLu().solve(R_p * dw);  // E^-1 R_p w~_dot: (theta, phi, psi)
-    const Vec3 ra = euler_alpha - r1.cwiseProduct(hb_dot) - r0.cwiseProduct(hb);
-
-    // Record sample k: pose, rate and the acceleration held over [t_k, t_k+1).
-    out.u.row(k) = uk.transpose();
-    // Written element by element: GCC 12's -Warray-bounds misreads Eigen's packet copy of a Vec3
-    // into a Vec6 on AVX2-only targets (-march=znver1).
-    Vec6 ud, udd;
-    for (int i = 0; i < 3; ++i) ud[i] = v[i], udd[i] = a[i];
-    ud[3] = tilt_dot[0] + hb_dot[0], ud[4] = tilt_dot[1] + hb_dot[1], ud[5] = hb_dot[2];
-    udd[3] = ta[0] + ra[0], udd[4] = ta[1] + ra[1], udd[5] = ra[2];
-    out.u_dot.row(k) = ud.transpose();
-    out.u_ddot.row(k) = udd.transpose();
-    out.force_scaled.row(k) = fk.transpose();
-    out.tilt_target(k, 0) = tt[0], out.tilt_target(k, 1) = tt[1];
-    out.tilt(k, 0) = tilt[0], out.tilt(k, 1) = tilt[1];
-    out.tilt_rate(k, 0) = tilt_dot[0], out.tilt_rate(k, 1) = tilt_dot[1];
-    if (k + 1 == samples) break;
-
-    // Advance every double integrator over [t_k, t_k+1).
-    for (int i = 0; i < 3; ++i) {
-      z[i] += p[i] * h + 0.5 * v[i] * h * h + a[i] * h * h * h / 6.0;
-      integrate(p[i], v[i], a[i], h);
-      integrate(hb[i], hb_dot[i], ra[i], h);
-    }
-    for (int i = 0; i < 2; ++i) {
-      integrate(lx[i], lxd[i], la[i], h);
-      integrate(tilt[i], tilt_dot[i], ta[i], h);
-    }
+    if (k + 1 < samples)
+      stage.step(sample(k + 1), r);
+    else
+      stage.finish(r);
+    const WashoutTrace& tr = *stage.trace();
+    out.u.row(k) = r.u.transpose();
+    out.u_dot.row(k) = r.u_dot.transpose();
+    out.u_ddot.row(k) = r.u_ddot.transpose();
+    out.force_scaled.row(k) = tr.force_scaled.transpose();
+    for (int i = 0; i < 2; ++i)
+      out.tilt_target(k, i) = tr.tilt_target[i], out.tilt(k, i) = tr.tilt[i],
+                         out.tilt_rate(k, i) = tr.tilt_rate[i];
   }
 }
 

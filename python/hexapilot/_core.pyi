@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['Adaptation', 'CANAL', 'CHANNELS', 'ClassicalWashout', 'Controller', 'ForwardKinematicsError', 'OTOLITH', 'ParameterError', 'Pilot', 'Platform', 'SingularConfigurationError', 'THRESHOLDS', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'canal_state_space', 'cost_weights', 'estimate_count', 'gene_names', 'otolith_state_space', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'simd_info', 'trajectory']
+__all__: list[str] = ['Adaptation', 'CANAL', 'CHANNELS', 'ClassicalWashout', 'Controller', 'ForwardKinematicsError', 'OTOLITH', 'POSE_AXES', 'ParameterError', 'Pilot', 'Platform', 'SingularConfigurationError', 'THRESHOLDS', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'canal_state_space', 'cost_weights', 'cueing_metrics', 'estimate_count', 'gene_names', 'head_motion', 'otolith_state_space', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'perceive', 'simd_info', 'trajectory', 'workspace_ranges']
 class WorkspaceError(ValueError):
     """
     A pose outside the workspace: the message names the leg(s) and by how much the loop fails to close.
@@ -754,6 +754,11 @@ def cost_weights(platform: Platform) -> numpy.ndarray:
     """
     The weights w_n of Eq. 39: [1, 1, 1, r, r, r] with r the platform radius [m].
     """
+def cueing_metrics(dt: typing.SupportsFloat | typing.SupportsIndex, perceived_aircraft: typing.Any, perceived_platform: typing.Any, u: typing.Any, home: typing.Any, ranges: typing.Any, tau: typing.Any, ok: bool) -> dict:
+    """
+    The metrics of a run (cueing.hpp's CueingScore) over (N, 6) series at step dt: a dict of rms_error,
+    false_cue_time, correlation, workspace_used, peak_torque (6,), duration, cost, samples.
+    """
 def estimate_count(name: str) -> int:
     """
     Columns of SimulationResult.estimates for controller `name`.
@@ -761,6 +766,10 @@ def estimate_count(name: str) -> int:
 def gene_names(kind: str) -> list[str]:
     """
     Names of the genes of 'ctc' (12), 'nct' (16) or an augmented controller (docs/adaptive.md), in order.
+    """
+def head_motion(u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any, head: typing.Any, gravity: typing.SupportsFloat | typing.SupportsIndex) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+    """
+    Specific force and angular velocity at the head, pilot's frame: (N, 3) each (cueing.hpp's HeadMotion).
     """
 def otolith_state_space() -> tuple:
     """
@@ -776,6 +785,11 @@ def payload_regressor(platform: Platform, u: typing.Any, u_dot: typing.Any, a: t
     """
     Y (6, 10) with M_p a + h_p = Y theta: the platform's share of Mbar a + hbar (docs/adaptive.md).
     """
+def perceive(dt: typing.SupportsFloat | typing.SupportsIndex, specific_force: typing.Any, angular_velocity: typing.Any) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+    """
+    The otolith and canal models on (N, 3) series at step dt, from steady state for the first sample
+    (vestibular.hpp's Perception): (perceived_force, perceived_rate), (N, 3) each.
+    """
 def simd_info() -> dict:
     """
     Which SIMD path simulate_batch takes on this CPU: lane_width (8, 4 or 2) and lane_isa
@@ -790,8 +804,14 @@ def trajectory(name: str, amplitude: typing.Any = None, frequency: typing.Any = 
     t = 0) or "twist" (psi = 0.2 sin(pi t)), about `home` (default u0). amplitude [m or rad] and
     frequency [rad/s] override the scenario's.
     """
+def workspace_ranges(platform: Platform, tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.0001) -> numpy.ndarray:
+    """
+    Pure-axis ranges about home, (6, 2) [lower < 0, upper > 0] per pose axis [m, rad]: bisection on
+    inverse kinematics along each axis of u alone, up to 1 m or 1 rad, to `tolerance`.
+    """
 CANAL: dict = {'T_L': (6.1, 5.3, 10.2), 'T_S': 0.1, 'T_a': 30.0}
 CHANNELS: tuple = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
 OTOLITH: dict = {'K': 0.4, 'tau_a': 13.2, 'tau_L': 5.33, 'tau_S': 0.66}
+POSE_AXES: tuple = ('x (surge)', 'y (sway)', 'z (heave)', 'theta (pitch)', 'phi (roll)', 'psi (yaw)')
 THRESHOLDS: tuple = (0.17, 0.17, 0.28, 0.05235987755982989, 0.06283185307179587, 0.04537856055185257)
 __version__: str

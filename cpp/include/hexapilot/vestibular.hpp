@@ -94,4 +94,43 @@ inline StateSpace<kCanalStates> canal_model(int axis) {
   return m;
 }
 
+// --- The models as stages of the pipeline: each section bilinear at the loop's step --------------
+
+// One first-order section (b1 s + b0) / (a1 s + a0), discretised by the bilinear (Tustin) transform
+// at dt (s = (2 / dt) (z - 1) / (z + 1)) and run in direct form II transposed with its coefficients
+// divided by the first denominator coefficient, as scipy.signal.lfilter runs it: y = n0 x + w, then
+// w = n1 x - d1 y. Its steady state for a constant input x is w = x (n1 - d1 n0) / (1 + d1)
+// (scipy.signal.lfilter_zi). Compiled without floating-point contraction (vestibular.cpp), so it
+// rounds as that reference does.
+class TustinSection {
+ public:
+  TustinSection() = default;
+  TustinSection(double b1, double b0, double a1, double a0, double dt);
+  // The state of steady state under a constant input x; returns the output there.
+  double reset(double x);
+  double step(double x);
+  double state() const { return w_; }
+
+ private:
+  double n0_ = 0.0, n1_ = 0.0, d1_ = 0.0, unit_ = 0.0, w_ = 0.0;
+};
+
+// What the pilot perceives of one motion at the head: H_oto on each axis of the specific force and
+// H_scc on each axis of the angular velocity, as cascades of TustinSections (otolith: K (1 + tau_a
+// s) / (1 + tau_L s) then 1 / (1 + tau_S s); canal: T_L s / (1 + T_L s), T_a s / (1 + T_a s), then
+// 1 / (1 + T_S s)). reset(first) starts every section in steady state for the first sample (the
+// pilot has felt the trim for long), each section's steady input the previous one's output there;
+// step then filters sample 0, 1, ... No allocation.
+class Perception {
+ public:
+  explicit Perception(double dt);  // throws std::invalid_argument for a dt that is not finite and > 0
+  void reset(const Vec3& force, const Vec3& rate);
+  void step(const Vec3& force, const Vec3& rate, Vec3& perceived_force, Vec3& perceived_rate);
+  double dt() const { return dt_; }
+
+ private:
+  double dt_;
+  TustinSection otolith_[3][2], canal_[3][3];
+};
+
 }  // namespace hexapilot::vestibular

@@ -27,6 +27,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -68,6 +69,96 @@ WashoutParams washout_from_vector(const double* v);  // then call validate_washo
 // Throws std::invalid_argument naming the field, e.g. "washout.hp_frequency_x must be > 0 rad/s, got -1".
 void validate_washout(const WashoutParams& w);
 
+// --- The stages' shared vocabulary (pipeline.hpp chains them) -----------------------------------
+
+// One sample of the aircraft's motion at the pilot's head, pilot's frame (x forward, y left, z up).
+struct AircraftSample {
+  Vec3 force = Vec3::Zero();  // specific force f [m/s^2]
+  Vec3 rate = Vec3::Zero();   // angular velocity (roll, pitch, yaw) [rad/s]
+};
+
+// What the classical washout computes beside the reference, per sample.
+struct WashoutTrace {
+  Vec3 force_scaled = Vec3::Zero();  // f~ (pilot's frame) [m/s^2]
+  double tilt_target[2] = {0.0, 0.0}, tilt[2] = {0.0, 0.0}, tilt_rate[2] = {0.0, 0.0};  // (theta, phi)
+};
+
+// The outcome of one step of a stage. A refused step leaves the stage's state as it was.
+enum class StageStatus {
+  ok = 0,
+  non_finite_input,  // the input has a NaN or an infinity (the step is refused)
+  not_reset,         // step before reset
+  finished,          // step or finish after finish
+};
+const char* stage_status_name(StageStatus s);
+
+// A washout as the pipeline steps it: one aircraft sample in, one reference sample out (a Desired of
+// trajectory.hpp: the pose u_d(t_k) commanded, its rate, and the acceleration held over
+// [t_k, t_k+1), of which pose and rate are the exact integrals), with a latency of one sample. reset(sample
+// 0) puts the filters in steady state (trim); step(sample k + 1) returns sample k's reference (the classical
+// washout's rotational channel takes the rate's derivative over [t_k, t_k+1) from the next sample); finish()
+// returns the last sample's reference (no next sample: that derivative is zero) and ends the run. No
+// allocation in reset, step, finish.
+class Washout {
+ public:
+  virtual ~Washout() = default;
+  virtual StageStatus reset(const AircraftSample& first) = 0;
+  virtual StageStatus step(const AircraftSample& next, Desired& out) = 0;
+  virtual StageStatus finish(Desired& out) = 0;
+  // The pose u_d of the sample the next step or finish returns (known before its acceleration).
+  virtual const Vec6& next_pose() const = 0;
+  // Samples returned since reset.
+  virtual int emitted() const = 0;
+  // The trace of the sample returned last, or null for a washout that keeps none.
+  virtual const WashoutTrace* trace() const { return nullptr; }
+  // A copy in its current state (for one pipeline per thread or lane).
+  virtual std::unique_ptr<Washout> clone() const = 0;
+};
+
+// The classical washout of the comment at the top, as a stage. Constructed from validated
+// parameters (std::invalid_argument naming the field, a dt <= 0 or above tilt_servo_time, a
+// gravity <= 0), stepped without allocation.
+class ClassicalWashout final : public Washout {
+ public:
+  ClassicalWashout(const WashoutParams& params, const Vec6& home, double gravity, double dt);
+  StageStatus reset(const AircraftSample& first) override;
+  StageStatus step(const AircraftSample& next, Desired& out) override;
+  StageStatus finish(Desired& out) override;
+  const Vec6& next_pose() const override { return pose_; }
+  int emitted() const override { return k_; }
+  const WashoutTrace* trace() const override { return &trace_; }
+  std::unique_ptr<Washout> clone() const override { return std::make_unique<ClassicalWashout>(*this); }
+  const WashoutParams& params() const { return w_; }
+  double dt() const { return h_; }
+
+ private:
+  Vec3 scaled_force(const AircraftSample& s) const;
+  Vec3 scaled_rate(const AircraftSample& s) const;
+  void target(double x, double x_dot, double sign, double& ang, double& ang_dot) const;
+  void emit(const Vec3& dw, Desired& out);  // sample k's reference with the rate's derivative dw
+  void advance();                           // every integrator over [t_k, t_k+1)
+  void update_pose();                       // the pose at t_k, R_p and E there
+
+  WashoutParams w_;
+  Vec6 home_;
+  double g_, h_;
+  // Constants: the translational denominators, the rotational high-pass, the tilt servo.
+  Vec3 d2_, d1_, d0_, r1_, r0_;
+  double k_r_, k_th_, s_lim_;
+  // State at sample k: translational (z, p, v), low-pass (lx, lxd), tilt, rotational (hb, hb_dot),
+  // the scaled inputs of sample k, and the last sample's accelerations (held over the step).
+  Vec3 z_ = Vec3::Zero(), p_ = Vec3::Zero(), v_ = Vec3::Zero(), hb_ = Vec3::Zero(), hb_dot_ = Vec3::Zero();
+  double lx_[2] = {0.0, 0.0}, lxd_[2] = {0.0, 0.0}, tilt_[2] = {0.0, 0.0}, tilt_dot_[2] = {0.0, 0.0};
+  Vec3 fk_ = Vec3::Zero(), wk_ = Vec3::Zero();
+  Vec3 a_ = Vec3::Zero(), ra_ = Vec3::Zero();
+  double la_[2] = {0.0, 0.0}, ta_[2] = {0.0, 0.0};
+  Vec6 pose_ = Vec6::Zero();
+  Mat3 R_p_ = Mat3::Identity(), E_ = Mat3::Identity();
+  WashoutTrace trace_;
+  int k_ = 0;
+  bool started_ = false, done_ = false;
+};
+
 // Output series, one row per sample t_k = k dt, k = 0..n (allocated once by run_washout).
 struct WashoutSeries {
   RowsX6 u, u_dot, u_ddot;  // reference pose u_d and its derivatives [m, rad, /s, /s^2]
@@ -77,8 +168,8 @@ struct WashoutSeries {
   Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> tilt_rate;     // its rate [rad/s]
 };
 
-// Run the washout over n + 1 samples of the aircraft's specific force and angular velocity at the
-// pilot's head, pilot's frame, sampled at dt: `force` and `rate` are row-major (n + 1) x 3
+// Run the washout (ClassicalWashout, stepped) over n + 1 samples of the aircraft's specific force and angular
+// velocity at the pilot's head, pilot's frame, sampled at dt: `force` and `rate` are row-major (n + 1) x 3
 // [m/s^2, rad/s]. `home` is the neutral pose, `gravity` g [m/s^2]. Filters start in steady state
 // for the first sample (the aircraft is taken to be in trim before t = 0), so the first pose may
 // carry a tilt and the rates are zero there. Throws std::invalid_argument for bad parameters, a dt

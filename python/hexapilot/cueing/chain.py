@@ -81,8 +81,8 @@ def default_washout(platform=None):
 def workspace_ranges(platform, tol: float = 1e-4) -> np.ndarray:
     """Pure-axis ranges about home: (6, 2) [lower < 0, upper > 0] per pose axis [m, rad].
 
-    Bisection on inverse kinematics along each axis of u alone (up to 1 m or 1 rad); a combined
-    pose can leave the workspace earlier.
+    Bisection on inverse kinematics along each axis of u alone (up to 1 m or 1 rad), in C++
+    (cueing.hpp's ``workspace_ranges``); a combined pose can leave the workspace earlier.
 
     Parameters
     ----------
@@ -94,26 +94,7 @@ def workspace_ranges(platform, tol: float = 1e-4) -> np.ndarray:
     -------
     ndarray (6, 2)
     """
-    home = np.asarray(platform.home_pose, dtype=float)
-    out = np.zeros((6, 2))
-
-    def reachable(u):
-        try:
-            platform.inverse_kinematics(u)
-            return True
-        except _core.WorkspaceError:
-            return False
-
-    for i in range(6):
-        for j, sign in enumerate((-1.0, 1.0)):
-            lo, hi = 0.0, 1.0
-            while hi - lo > tol:
-                m = 0.5 * (lo + hi)
-                u = home.copy()
-                u[i] += sign * m
-                lo, hi = (m, hi) if reachable(u) else (lo, m)
-            out[i, j] = sign * lo
-    return out
+    return _core.workspace_ranges(platform, tol)
 
 
 @dataclass

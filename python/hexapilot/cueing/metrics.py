@@ -25,17 +25,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hexapilot.cueing.perception import CHANNELS, THRESHOLDS
+from hexapilot import _core
+from hexapilot.cueing.perception import CHANNELS
 
-#: Pose axes of u, in order.
-POSE_AXES = (
-    "x (surge)",
-    "y (sway)",
-    "z (heave)",
-    "theta (pitch)",
-    "phi (roll)",
-    "psi (yaw)",
-)
+#: Pose axes of u, in order (cueing.hpp's names).
+POSE_AXES = tuple(_core.POSE_AXES)
 
 
 @dataclass
@@ -61,6 +55,26 @@ class CueingMetrics:
     duration: float
     cost: float
 
+    @classmethod
+    def from_core(cls, d: dict) -> CueingMetrics:
+        """From the core's metrics dict (``_core.cueing_metrics``, a pipeline's ``metrics``).
+
+        Parameters
+        ----------
+        d : dict
+            ``rms_error``, ``false_cue_time``, ``correlation``, ``workspace_used``,
+            ``peak_torque`` (6,), ``duration``, ``cost``.
+        """
+        return cls(
+            np.asarray(d["rms_error"], dtype=float),
+            np.asarray(d["false_cue_time"], dtype=float),
+            np.asarray(d["correlation"], dtype=float),
+            np.asarray(d["workspace_used"], dtype=float),
+            np.asarray(d["peak_torque"], dtype=float),
+            float(d["duration"]),
+            float(d["cost"]),
+        )
+
     def as_dict(self) -> dict:
         """Plain floats and lists, keyed by channel (for JSON and reports)."""
 
@@ -78,40 +92,18 @@ class CueingMetrics:
         }
 
 
-def _correlation(a: np.ndarray, b: np.ndarray) -> float:
-    a, b = a - a.mean(), b - b.mean()
-    d = np.sqrt((a * a).sum() * (b * b).sum())
-    return float((a * b).sum() / d) if d > 1e-300 else 0.0
-
-
 def cueing_metrics(
     t, perceived_aircraft, perceived_platform, u, home, ranges, tau, ok: bool
 ) -> CueingMetrics:
-    """The metrics of one run.
+    """The metrics of one run, by the pipeline's accumulators in C++ (cueing.hpp's CueingScore).
 
     Parameters
     ----------
-    t : (N,) [s]; perceived_aircraft, perceived_platform : (N, 6) over CHANNELS;
+    t : (N,) [s], evenly spaced; perceived_aircraft, perceived_platform : (N, 6) over CHANNELS;
     u : (N, 6) achieved pose; home : (6,); ranges : (6, 2) [lower < 0, upper > 0] pure-axis
     ranges about home; tau : (N, 6) [N m]; ok : whether the run completed.
     """
-    t = np.asarray(t)
-    dt = float(t[1] - t[0]) if t.size > 1 else 0.0
-    pa, ps = np.asarray(perceived_aircraft), np.asarray(perceived_platform)
-    rms = np.sqrt(np.mean((ps - pa) ** 2, axis=0)) / THRESHOLDS
-    ca, cs = pa - pa[:1], ps - ps[:1]  # cues: changes from trim
-    felt = np.abs(cs) > THRESHOLDS
-    wrong = (np.abs(ca) <= THRESHOLDS) | (np.sign(cs) != np.sign(ca))
-    false = (felt & wrong).sum(axis=0) * dt
-    corr = np.array(
-        [
-            _correlation(ps[:, i], pa[:, i]) if np.any(np.abs(ca[:, i]) > THRESHOLDS[i]) else np.nan
-            for i in range(6)
-        ]
-    )
-    d = np.asarray(u) - np.asarray(home)
-    used = np.maximum(d.max(axis=0) / ranges[:, 1], d.min(axis=0) / ranges[:, 0])
-    peak = np.abs(tau).max(axis=0) if len(tau) else np.zeros(6)
-    duration = float(t[-1] - t[0]) if t.size > 1 else 0.0
-    cost = float(np.mean(rms + false / max(duration, dt))) if ok else float("inf")
-    return CueingMetrics(rms, false, corr, used, peak, duration, cost)
+    t = np.asarray(t, dtype=float)
+    dt = float(t[1] - t[0]) if t.size > 1 else 1.0  # a run of one sample has no perception
+    d = _core.cueing_metrics(dt, perceived_aircraft, perceived_platform, u, home, ranges, tau, ok)
+    return CueingMetrics.from_core(d)

@@ -12,13 +12,14 @@ Transfer functions, s the Laplace variable; the constants live in the C++ core
 
 Both are simulated as cascades of first-order sections, each discretised by the bilinear
 (Tustin) transform at the series' step, started in steady state for the first sample (the
-pilot has felt the initial motion for long).
+pilot has felt the initial motion for long): the pipeline's perception stage in C++
+(vestibular.hpp's ``TustinSection`` and ``Perception``), which runs each section as
+``scipy.signal.lfilter`` does from ``lfilter_zi`` times its first input.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy import signal
 
 from hexapilot import _core
 
@@ -47,37 +48,6 @@ def canal_transfer_function(axis: int) -> tuple[np.ndarray, np.ndarray]:
     num = np.array([T_L * T_a, 0.0, 0.0])
     den = np.polymul(np.polymul([T_L, 1.0], [T_S, 1.0]), [T_a, 1.0])
     return num, den
-
-
-def _sections_otolith():
-    o = OTOLITH
-    # K (1 + tau_a s) / (1 + tau_L s) times 1 / (1 + tau_S s)
-    return [
-        ((o["K"] * o["tau_a"], o["K"]), (o["tau_L"], 1.0)),
-        ((0.0, 1.0), (o["tau_S"], 1.0)),
-    ]
-
-
-def _sections_canal(axis: int):
-    T_L, T_S, T_a = CANAL["T_L"][axis], CANAL["T_S"], CANAL["T_a"]
-    # T_L s / (1 + T_L s) times T_a s / (1 + T_a s) times 1 / (1 + T_S s)
-    return [
-        ((T_L, 0.0), (T_L, 1.0)),
-        ((T_a, 0.0), (T_a, 1.0)),
-        ((0.0, 1.0), (T_S, 1.0)),
-    ]
-
-
-def _filter(sections, x: np.ndarray, dt: float) -> np.ndarray:
-    """Cascade of first-order sections (b1 s + b0) / (a1 s + a0), bilinear at dt, from steady state."""
-    y = x
-    for (b1, b0), (a1, a0) in sections:
-        c = 2.0 / dt
-        b = np.array([b1 * c + b0, -b1 * c + b0])
-        a = np.array([a1 * c + a0, -a1 * c + a0])
-        zi = signal.lfilter_zi(b, a) * y[0]
-        y, _ = signal.lfilter(b, a, y, zi=zi)
-    return y
 
 
 def _step(t: np.ndarray) -> float:
@@ -117,6 +87,4 @@ def perceive(t, specific_force, angular_velocity) -> tuple[np.ndarray, np.ndarra
     for name, a in (("specific_force", f), ("angular_velocity", w)):
         if a.shape != (n, 3):
             raise ValueError(f"{name} must have shape ({n}, 3), got {a.shape}")
-    pf = np.column_stack([_filter(_sections_otolith(), f[:, i], dt) for i in range(3)])
-    pw = np.column_stack([_filter(_sections_canal(i), w[:, i], dt) for i in range(3)])
-    return pf, pw
+    return _core.perceive(dt, f, w)
