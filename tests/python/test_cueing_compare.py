@@ -1,10 +1,11 @@
-"""`hexapilot cue-all` (issue 10): default against tuned per manoeuvre and platform. Short
+"""`hexapilot cue-all`: default against tuned per manoeuvre and platform. Short
 synthetic manoeuvres and tiny GAs through compare_all's arguments; one short JSBSim flight
 for the command."""
 
 import dataclasses
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -13,8 +14,9 @@ import hexapilot as hp
 from hexapilot import cueing as cu
 from hexapilot import scenario
 from hexapilot.cli import main
-from hexapilot.cueing import compare
-from hexapilot.tuning.cueing_command import verdict
+from hexapilot.plots import cueing as cueing_plots
+from hexapilot.studies import cue_all
+from hexapilot.studies.cueing_tune import verdict
 
 DT = 2e-3
 
@@ -31,7 +33,7 @@ def _surge(duration=1.5):
 
 @pytest.fixture(scope="module")
 def summary():
-    return compare.compare_all(
+    return cue_all.compare_all(
         {"surge": _surge()},
         ("prototype", "full_scale"),
         population=4,
@@ -42,7 +44,7 @@ def summary():
     )
 
 
-def test_default_cost_is_cues_and_tuned_is_no_worse_or_says_no(summary):
+def test_default_cost_is_cues_and_the_verdict_follows_the_stated_criterion(summary):
     assert [(r.manoeuvre, r.platform) for r in summary.rows] == [
         ("surge", "prototype"),
         ("surge", "full_scale"),
@@ -54,7 +56,9 @@ def test_default_cost_is_cues_and_tuned_is_no_worse_or_says_no(summary):
         ref = cu.cue(m, washout=cu.default_washout(p), platform=p, dt=DT)
         assert r.default["status"] == ref.status == "ok"
         assert r.default["cost"] == pytest.approx(ref.metrics.cost, rel=1e-12)
-        assert r.default["rms_error"] == pytest.approx(list(ref.metrics.rms_error), rel=1e-12)
+        assert r.default["rms_error_per_channel"] == pytest.approx(
+            list(ref.metrics.rms_error), rel=1e-12
+        )
         assert r.default["workspace_used"] == pytest.approx(np.max(ref.metrics.workspace_used))
         # the tuned washout run by cue() again, from the reported genes alone
         w = cu.default_washout(p).to_vector()
@@ -64,39 +68,43 @@ def test_default_cost_is_cues_and_tuned_is_no_worse_or_says_no(summary):
         tuned = cu.cue(m, washout=cu.ClassicalWashout.from_vector(w), platform=p, dt=DT)
         assert r.tuned["cost"] == pytest.approx(tuned.metrics.cost, rel=1e-12)
         assert r.verdict == verdict(r.default["cost"], r.tuned["cost"])
-        assert r.tuned["cost"] <= r.default["cost"] or r.verdict == "no"
+        # the verdict against the criterion as the report states it to the reader
+        factor = float(re.search(r"at most ([0-9.]+) times the default", summary.criterion)[1])
+        d, t = r.default["cost"], r.tuned["cost"]
+        better = math.isfinite(t) and (math.isinf(d) or t <= factor * d)
+        assert r.verdict == ("yes" if better else "no")
     # the two presets differ (their default washouts and workspaces), so do their defaults
     assert summary.rows[0].default["cost"] != summary.rows[1].default["cost"]
 
 
 def test_render_and_csv_from_the_summary(summary):
-    text = compare.render_markdown(summary, "cost.png")
+    text = cue_all.render_markdown(summary, "cost.png")
     assert "| surge | prototype |" in text and "![default and tuned cost](cost.png)" in text
-    rows = compare.csv_rows(summary)
-    assert len(rows) == 4 and all(len(r) == len(compare.CSV_HEADER) for r in rows)
+    rows = cue_all.csv_rows(summary)
+    assert len(rows) == 4 and all(len(r) == len(cue_all.CSV_HEADER) for r in rows)
     assert json.loads(json.dumps(summary.as_dict()))["rows"][0]["platform"] == "prototype"
-    compare.plot_costs(summary).clf()
+    cueing_plots.plot_costs(summary).clf()
 
 
 def test_a_failing_case_shows_its_status():
     """A torque limit the platform sags under: every run fails, the table says so."""
-    sc = dataclasses.replace(scenario.load_scenario(compare.SETTINGS_SCENARIO), torque_limit=0.05)
-    s = compare.compare_all(
+    sc = dataclasses.replace(scenario.load_scenario(cue_all.SETTINGS_SCENARIO), torque_limit=0.05)
+    s = cue_all.compare_all(
         {"surge": _surge(1.0)}, ("prototype",), population=2, generations=0, dt=DT, scenario=sc
     )
     (r,) = s.rows
     assert r.default["status"] != "ok" and math.isinf(r.default["cost"])
     assert r.verdict == "no"
-    text = compare.render_markdown(s)
+    text = cue_all.render_markdown(s)
     assert f"| {r.default['status']} / {r.tuned['status']} |" in text
-    compare.plot_costs(s).clf()
+    cueing_plots.plot_costs(s).clf()
 
 
 def test_bad_arguments_are_named():
     with pytest.raises(ValueError, match="platform"):
-        compare.compare_all({"surge": _surge()}, ("moon",), population=2, generations=0)
+        cue_all.compare_all({"surge": _surge()}, ("moon",), population=2, generations=0)
     with pytest.raises(ValueError, match="population"):
-        compare.compare_all({"surge": _surge()}, population=1, generations=0)
+        cue_all.compare_all({"surge": _surge()}, population=1, generations=0)
 
 
 def test_the_command_writes_its_files(tmp_path, capsys):

@@ -5,11 +5,12 @@ from __future__ import annotations
 import json
 import math
 
+from hexapilot.genes import AXES, BASE_CONTROLLERS
 from hexapilot.io import jsonable
 from hexapilot.paper import PATHS, ROBUST_MASSES
-from hexapilot.payload import CRITERION, LABELS
-from hexapilot.reproduce.settings import Settings
-from hexapilot.runs import paper_table
+from hexapilot.studies.payload import CRITERION, LABELS
+from hexapilot.studies.reproduce.settings import Settings
+from hexapilot.studies.runs import paper_table
 from hexapilot.tuning import format_comparison
 
 __all__ = [
@@ -27,7 +28,7 @@ CONTROLLER_LABEL = {"ctc": "CTC", "nct": "NCT"}
 
 TRACKS = CRITERION
 """[m] "Tracks": the run ends ok and its largest position error after the first period is
-below this (1 cm, :data:`hexapilot.payload.CRITERION`; path 1's amplitude is 0.1 m)."""
+below this (1 cm, :data:`hexapilot.studies.payload.CRITERION`; path 1's amplitude is 0.1 m)."""
 
 ORDER_FACTOR = 3.0
 """A measured error is of "the same order" as the paper's within this factor either way."""
@@ -36,7 +37,7 @@ ENERGY_TOLERANCE = 1e-3
 """The work-energy balance holds when max |W - dE| / max |dE| is below this."""
 
 ADAPTIVE_LATE_ERROR = 1e-3
-"""[m] Issue 11's measure: the adaptive CTC's late error on the 5 kg plant is below this."""
+"""[m] The adaptive CTC's claim on the 5 kg plant: its late error is below this."""
 
 
 def tracks(rec: dict) -> tuple[bool, float]:
@@ -98,12 +99,12 @@ def headline(s: dict) -> str:
     Parameters
     ----------
     s : dict
-        From :func:`hexapilot.reproduce.compute.summarize`.
+        From :func:`hexapilot.studies.reproduce.compute.summarize`.
     """
     r = s["runs"]
     lines = ["headline (max |e| over the run; position m, rotation deg):"]
     for p in PATHS:
-        for c in ("ctc", "nct"):
+        for c in BASE_CONTROLLERS:
             e = r[f"{p}_{c}"]["max_error_all"]
             lines.append(
                 f"  {p} {c}: position {e['position_m']:.3g} m, rotation "
@@ -309,7 +310,7 @@ def _payload_claims(s: dict) -> list[str]:
     ok = late < ADAPTIVE_LATE_ERROR and rel <= a["tolerance"]
     L.append(
         f"| Adaptive CTC on the {a['plant_mass_kg']:g} kg plant, path 1 (not in the paper; "
-        f"issue 11) | - | late error {late:.2g} m; mass estimate "
+        f"docs/adaptive.md) | - | late error {late:.2g} m; mass estimate "
         f"{_num(a['mass_estimate_final_kg']):.4g} kg at the end ({rel:.1%} off), within "
         f"{a['tolerance']:.0%} from t = {_num(a['within_tolerance_from_s']):.2f} s | late error "
         f"< {ADAPTIVE_LATE_ERROR:g} m and the final mass estimate within {a['tolerance']:.0%} "
@@ -506,11 +507,7 @@ def _pilot_section(s: dict) -> list[str]:
         "tolerates (hp.delay_margin; NCT at its small-error gains); negative means "
         "unstable with this pilot.\n"
     )
-    L.append(
-        "| gains | "
-        + " | ".join(f"{a} (ms)" for a in ("x", "y", "z", "theta", "phi", "psi"))
-        + " |"
-    )
+    L.append("| gains | " + " | ".join(f"{a} (ms)" for a in AXES) + " |")
     L.append("| --- | " + " | ".join("---:" for _ in range(6)) + " |")
     for k, d in dm.items():
         L.append(f"| {k} | " + " | ".join(f"{x * 1e3:.0f}" for x in d["delay_margin_s"]) + " |")
@@ -581,7 +578,7 @@ def report_markdown(s: dict, st: Settings, meta: dict) -> str:
     Parameters
     ----------
     s : dict
-        From :func:`hexapilot.reproduce.compute.summarize`.
+        From :func:`hexapilot.studies.reproduce.compute.summarize`.
     st : Settings
         The settings.
     meta : dict

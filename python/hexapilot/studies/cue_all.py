@@ -7,8 +7,8 @@ manoeuvre and platform, the preset's default washout (:func:`~hexapilot.cueing.d
 and a washout tuned by the GA (:func:`hexapilot.tuning.tune` on a
 :class:`~hexapilot.tuning.cueing.CueingProblem` of that manoeuvre alone) are both run through
 :func:`~hexapilot.cueing.cue`, with verdicts by
-:func:`hexapilot.tuning.cueing_command.verdict`. :func:`render_markdown`, :func:`csv_rows` and
-:func:`plot_costs` render it.
+:func:`hexapilot.studies.cueing_tune.verdict`. :func:`render_markdown` and :func:`csv_rows` render it, and
+:func:`hexapilot.plots.cueing.plot_costs` draws it.
 
 The genes, controller, step and full GA settings are those of the shipped cueing scenarios
 (:data:`SETTINGS_SCENARIO`); :data:`QUICK` makes a run of about half a minute.
@@ -22,10 +22,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from hexapilot.cueing.chain import cue, default_washout, workspace_ranges
 from hexapilot.cueing.flight import AIRCRAFT, MANOEUVRES
+from hexapilot.cueing.metrics import metrics_summary
 from hexapilot.cueing.motion import AircraftMotion
 from hexapilot.cueing.perception import CHANNELS
 
@@ -37,7 +36,6 @@ __all__ = [
     "CueAllSummary",
     "compare_all",
     "csv_rows",
-    "plot_costs",
     "record_all",
     "render_markdown",
     "shipped_manoeuvres",
@@ -66,7 +64,7 @@ def record_all(
     Parameters
     ----------
     folder : Path
-        Where the motion CSVs go (:func:`hexapilot.tuning.cueing_command.record_manoeuvres`).
+        Where the motion CSVs go (:func:`hexapilot.studies.cueing_tune.record_manoeuvres`).
     names : sequence of str, optional
         ``"aircraft/manoeuvre"`` names; default :func:`shipped_manoeuvres`.
     duration : float, optional
@@ -77,7 +75,7 @@ def record_all(
     dict
         Name -> AircraftMotion.
     """
-    from hexapilot.tuning.cueing_command import record_manoeuvres
+    from hexapilot.studies.cueing_tune import record_manoeuvres
 
     return record_manoeuvres(shipped_manoeuvres() if names is None else names, folder, duration)
 
@@ -91,16 +89,17 @@ class CueAllRow:
     manoeuvre, platform : str
         The manoeuvre's name and the platform preset's.
     default, tuned : dict
-        Metrics of :func:`~hexapilot.cueing.cue` with the default and the tuned washout:
-        "status", "cost", "rms_error" and "false_cue_time" (per channel of
+        Metrics of :func:`~hexapilot.cueing.cue` with the default and the tuned washout,
+        reduced by :func:`hexapilot.cueing.metrics.metrics_summary`: "status", "cost",
+        "rms_error_per_channel" and "false_cue_time_per_channel" (per channel of
         :data:`~hexapilot.cueing.CHANNELS`, thresholds and s), "workspace_used" (largest
-        share of a pose range, -).
+        share of a pose range, -), and the reductions over the channels.
     tuned_genes : dict
         Gene name -> tuned value (SI units).
     evaluations : int
         Cost evaluations of the GA.
     verdict : str
-        "yes" or "no" (:func:`hexapilot.tuning.cueing_command.verdict`).
+        "yes" or "no" (:func:`hexapilot.studies.cueing_tune.verdict`).
     """
 
     manoeuvre: str
@@ -143,17 +142,6 @@ class CueAllSummary:
         }
 
 
-def _metrics(r) -> dict[str, Any]:
-    m = r.metrics
-    return {
-        "status": r.status,
-        "cost": float(m.cost),
-        "rms_error": [float(v) for v in m.rms_error],
-        "false_cue_time": [float(v) for v in m.false_cue_time],
-        "workspace_used": float(np.max(m.workspace_used)),
-    }
-
-
 def compare_all(
     motions: Mapping[str, AircraftMotion],
     platforms: Sequence[str] = ("prototype", "full_scale"),
@@ -192,9 +180,9 @@ def compare_all(
     """
     from hexapilot._core import Platform
     from hexapilot.scenario import load_scenario
+    from hexapilot.studies.cueing_tune import IMPROVEMENT, verdict
     from hexapilot.tuning import tune
     from hexapilot.tuning.cueing import CueingProblem
-    from hexapilot.tuning.cueing_command import IMPROVEMENT, verdict
 
     sc = load_scenario(SETTINGS_SCENARIO) if scenario is None else scenario
     cfg = sc.cueing
@@ -250,7 +238,8 @@ def compare_all(
             for label, g in (("default", None), ("tuned", result.best_genes)):
                 w = default_washout(platform) if g is None else problem.washout_for(g)
                 c = None if g is None else problem.controller_for(g)
-                out[label] = _metrics(cue(motion, washout=w, controller=c, **common))
+                r = cue(motion, washout=w, controller=c, **common)
+                out[label] = metrics_summary(r.status, r.metrics)
             rows.append(
                 CueAllRow(
                     manoeuvre=name,
@@ -311,8 +300,8 @@ def csv_rows(summary: CueAllSummary) -> list[list]:
             m = getattr(r, case)
             out.append(
                 [r.manoeuvre, r.platform, case, m["status"], m["cost"]]
-                + m["rms_error"]
-                + m["false_cue_time"]
+                + m["rms_error_per_channel"]
+                + m["false_cue_time_per_channel"]
                 + [m["workspace_used"], r.verdict]
             )
     return out
@@ -326,7 +315,7 @@ def render_markdown(summary: CueAllSummary, figure: str | None = None) -> str:
     summary : CueAllSummary
         As :func:`compare_all` returns.
     figure : str, optional
-        The file name of the cost figure to show (:func:`plot_costs`).
+        The file name of the cost figure to show (:func:`hexapilot.plots.cueing.plot_costs`).
     """
     s = summary.settings
     lines = [
@@ -367,9 +356,11 @@ def render_markdown(summary: CueAllSummary, figure: str | None = None) -> str:
     for r in summary.rows:
         for i, ch in enumerate(CHANNELS):
             lines.append(
-                f"| {r.manoeuvre} | {r.platform} | {ch} | {_num(r.default['rms_error'][i])} | "
-                f"{_num(r.tuned['rms_error'][i])} | {_num(r.default['false_cue_time'][i])} | "
-                f"{_num(r.tuned['false_cue_time'][i])} |"
+                f"| {r.manoeuvre} | {r.platform} | {ch} | "
+                f"{_num(r.default['rms_error_per_channel'][i])} | "
+                f"{_num(r.tuned['rms_error_per_channel'][i])} | "
+                f"{_num(r.default['false_cue_time_per_channel'][i])} | "
+                f"{_num(r.tuned['false_cue_time_per_channel'][i])} |"
             )
     lines += [
         "",
@@ -391,61 +382,3 @@ def render_markdown(summary: CueAllSummary, figure: str | None = None) -> str:
         "",
     ]
     return "\n".join(lines)
-
-
-def plot_costs(summary: CueAllSummary):
-    """Bars of the default and tuned cost per manoeuvre (log scale), one panel per platform; a
-    failed run (inf) is a hatched bar to the panel's top, labelled "failed".
-
-    Parameters
-    ----------
-    summary : CueAllSummary
-        As :func:`compare_all` returns.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    names = list(dict.fromkeys(r.manoeuvre for r in summary.rows))
-    fig, axes = plt.subplots(
-        len(summary.platforms), 1, figsize=(9, 3.2 * len(summary.platforms)), squeeze=False
-    )
-    finite = [
-        c for r in summary.rows for c in (r.default["cost"], r.tuned["cost"]) if math.isfinite(c)
-    ]
-    top = 1.5 * max(finite) if finite else 1.0
-    bottom = 0.5 * min(finite) if finite and min(finite) > 0 else 0.01
-    x = np.arange(len(names))
-    for ax, pname in zip(axes[:, 0], summary.platforms):
-        by = {r.manoeuvre: r for r in summary.rows if r.platform == pname}
-        for k, (case, colour) in enumerate((("default", "0.6"), ("tuned", "C0"))):
-            vals = [by[n].__dict__[case]["cost"] if n in by else math.nan for n in names]
-            h = [v if math.isfinite(v) else top for v in vals]
-            bars = ax.bar(x + (k - 0.5) * 0.38, h, 0.38, color=colour, label=case)
-            for b, v in zip(bars, vals):
-                if not math.isfinite(v):
-                    b.set_hatch("//")
-                    b.set_alpha(0.4)
-                    ax.text(
-                        b.get_x() + b.get_width() / 2,
-                        top,
-                        "failed",
-                        ha="center",
-                        va="top",
-                        fontsize=7,
-                        rotation=90,
-                    )
-        ax.set_xticks(x, names, rotation=20, fontsize=8)
-        ax.set_ylabel("cueing cost [-]")
-        ax.set_title(pname, fontsize=10)
-        ax.set_yscale("log")
-        ax.set_ylim(bottom, top * 1.5)
-        ax.legend(fontsize=8)
-    fig.suptitle("Default against tuned cueing cost (lower is better)", fontsize=11)
-    fig.tight_layout()
-    return fig

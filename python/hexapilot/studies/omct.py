@@ -1,22 +1,21 @@
-"""`hexapilot omct`: the objective motion cueing test and the transport delay into a run folder.
+"""The objective motion cueing test and the transport delay as a study: the OMCT's table, the delay
+beside 14 CFR Part 60's limits, and REPORT.md with the verdicts computed from the numbers
+(``hexapilot omct``, docs/cueing.md).
 
 Compute first (:func:`~hexapilot.cueing.omct.run_omct`,
-:func:`~hexapilot.cueing.delay.transport_delay`), then write: ``omct.csv``, ``omct.md`` (the
-table), ``omct.png`` (Bode-style), ``delay.csv`` and ``REPORT.md`` with the delay beside
-14 CFR Part 60's limits and the verdicts computed from the numbers.
+:func:`~hexapilot.cueing.delay.transport_delay`), then render from the results: ``omct.csv``
+(:func:`omct_rows`), ``omct.md`` (:func:`omct_markdown`), ``delay.csv`` and ``REPORT.md``
+(:func:`report`).
 """
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
-from hexapilot import io as hio
-from hexapilot.cli.options import add_platform_option, platform_from_arg
-from hexapilot.cueing.chain import default_washout
-from hexapilot.cueing.delay import PART60_TRANSPORT_DELAY, DelayResult, transport_delay
-from hexapilot.cueing.omct import FREQUENCIES, TEST_NAMES, TESTS, OmctResult, run_omct
+from hexapilot.cueing.delay import PART60_TRANSPORT_DELAY, DelayResult
+from hexapilot.cueing.omct import FREQUENCIES, TESTS, OmctResult
+
+__all__ = ["OMCT_HEADER", "QUICK", "delay_markdown", "omct_markdown", "omct_rows", "report"]
 
 #: ``--quick``: every other OMCT frequency, a 5 s settle and one fitted period.
 QUICK = {"frequencies": FREQUENCIES[::2], "settle_time": 5.0, "fit_periods": 1}
@@ -35,63 +34,6 @@ OMCT_HEADER = [
     "dt_s",
     "duration_s",
 ]
-
-
-def register_omct(sub) -> None:
-    """Add the `omct` subcommand to an argparse subparsers object.
-
-    Parameters
-    ----------
-    sub : argparse subparsers
-        The ``hexapilot`` parser's subcommands.
-    """
-    from hexapilot.cueing.commands import _set_option
-
-    p = sub.add_parser(
-        "omct",
-        help="objective motion cueing test (ICAO 9625) and transport delay (14 CFR Part 60)",
-        description="Drive the cueing chain (washout, closed loop, motion at the pilot's head) with "
-        "sinusoids: the ten OMCT tests at twelve frequencies, gain and phase per point; step "
-        "tests for the transport delay, beside Part 60's limits (docs/cueing.md).",
-    )
-    add_platform_option(p, help_tail="; default prototype, with its preset's default washout")
-    _set_option(p)
-    p.add_argument(
-        "--tests",
-        metavar="NAME,...",
-        help=f"a subset of the tests ({', '.join(TEST_NAMES)}); default all",
-    )
-    p.add_argument(
-        "--frequencies",
-        metavar="W1,W2,...",
-        help="frequencies [rad/s] instead of the twelve 0.1 ... 15.85 rad/s",
-    )
-    p.add_argument(
-        "--rotation-amplitude", type=float, metavar="RAD_S", help="rotational input amplitude"
-    )
-    p.add_argument(
-        "--translation-amplitude", type=float, metavar="M_S2", help="translational input amplitude"
-    )
-    p.add_argument(
-        "--quick",
-        action="store_true",
-        help="six frequencies, 5 s settle, one fitted period (a few seconds)",
-    )
-    p.add_argument("--no-plots", action="store_true", help="skip the figure")
-    p.add_argument("--out", required=True, metavar="DIR", help="the run folder to write")
-    p.add_argument(
-        "--overwrite",
-        action="store_true",
-        help="replace DIR if it exists (only once the new run is complete)",
-    )
-    p.set_defaults(func=cmd_omct)
-
-
-def _floats(text: str, option: str) -> list[float]:
-    try:
-        return [float(x) for x in text.split(",") if x.strip()]
-    except ValueError:
-        raise ValueError(f"{option} {text!r}: not a comma-separated list of numbers") from None
 
 
 def omct_rows(r: OmctResult) -> list[list]:
@@ -253,77 +195,3 @@ def report(r: OmctResult, d: DelayResult, platform_label: str, wall: float, figu
     ]
     lines += [f"| {k} | {v:.6g} |" for k, v in r.settings["washout"].items()]
     return "\n".join(lines) + "\n"
-
-
-def cmd_omct(args) -> int:
-    """`hexapilot omct`: the OMCT and the transport delay into a run folder; returns the exit code.
-
-    0 when every point was followed (statuses of nonlinearity included), 1 when some point's
-    run failed (its status is in the table), 2 for bad input.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        The parsed options (see :func:`register_omct`).
-    """
-    from hexapilot.cueing.commands import platform_name, washout_from_settings
-
-    platform = platform_from_arg(args.platform)
-    washout = washout_from_settings(args.set, default_washout(platform))
-    kw = dict(QUICK) if args.quick else {}
-    if args.frequencies:
-        kw["frequencies"] = _floats(args.frequencies, "--frequencies")
-    tests = None
-    if args.tests:
-        tests = [x.strip() for x in args.tests.split(",") if x.strip()]
-        unknown = [x for x in tests if x not in TEST_NAMES]
-        if unknown:
-            raise ValueError(f"--tests: unknown {unknown}; known: {', '.join(TEST_NAMES)}")
-    amplitudes = {}
-    for key, value, option in (
-        ("rotation", args.rotation_amplitude, "--rotation-amplitude"),
-        ("translation", args.translation_amplitude, "--translation-amplitude"),
-    ):
-        if value is not None:
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"{option} must be > 0, got {value}")
-            amplitudes[key] = value
-    label = platform_name(platform, args.platform)
-    params = {"platform": args.platform or "prototype", "quick": args.quick, "tests": tests}
-    params.update({k: list(v) if isinstance(v, tuple) else v for k, v in kw.items()})
-    meta = hio.make_meta("omct", None, params)
-    with hio.RunFolder(args.out, meta, overwrite=args.overwrite) as run:
-        t0 = time.perf_counter()
-        r = run_omct(platform, washout, tests=tests, amplitudes=amplitudes, **kw)
-        d = transport_delay(platform, washout, amplitudes=amplitudes)
-        wall = time.perf_counter() - t0
-        hio.write_csv(run.path("omct.csv"), OMCT_HEADER, omct_rows(r), meta)
-        hio.write_markdown(run.path("omct.md"), omct_markdown(r), meta)
-        hio.write_csv(
-            run.path("delay.csv"),
-            ["axis", "amplitude", "delay_s", "command_delay_s", "threshold", "status"],
-            [
-                [a.test, a.amplitude, a.delay, a.command_delay, a.threshold, a.status]
-                for a in d.axes
-            ],
-            meta,
-        )
-        figures = []
-        if not args.no_plots:
-            from hexapilot import plots as base_plots
-            from hexapilot.cueing import plots
-
-            figures.append(
-                base_plots.save_figure(plots.plot_omct(r, label), run.path("omct.png"), meta)
-            )
-        hio.write_markdown(run.path("REPORT.md"), report(r, d, label, wall, figures), meta)
-        out = run.out
-    verdicts = d.verdicts()
-    print(
-        f"OMCT: {len(r.points)} points, {r.n_failed} not followed; transport delay "
-        f"{1e3 * d.worst:.1f} ms ("
-        + ", ".join(f"{k}: {'pass' if v else 'FAIL'}" for k, v in verdicts.items())
-        + f"); {wall:.2f} s"
-    )
-    print(f"wrote {out}")
-    return 0 if r.n_failed == 0 else 1
