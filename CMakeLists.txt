@@ -37,7 +37,18 @@ add_library(hexapilot_core STATIC
   cpp/src/packets.cpp
   cpp/src/udp.cpp
   cpp/src/sequencer.cpp
-  cpp/src/adapter.cpp)
+  cpp/src/adapter.cpp
+  cpp/src/vestibular.cpp
+  cpp/src/cueing.cpp
+  cpp/src/envelope.cpp
+  cpp/src/recorder.cpp
+  cpp/src/motion_core.cpp
+  cpp/src/motion_pipeline.cpp
+  cpp/src/motion_computer.cpp)
+# The cueing stages after the platform round every operation as the NumPy and SciPy reference
+# does (tests/reference/cueing_reference.py): no fused multiply-adds there, so the vestibular
+# filters' slow poles do not accumulate a difference and the compensated sums stay exact.
+set_source_files_properties(cpp/src/vestibular.cpp cpp/src/cueing.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_include_directories(hexapilot_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
                                                   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # Installed as hexapilot::core (find_package(hexapilot)).
@@ -106,7 +117,8 @@ if(HEXAPILOT_PYTHON)
     cpp/bindings/bind_platform.cpp
     cpp/bindings/bind_loop.cpp
     cpp/bindings/bind_cueing.cpp
-    cpp/bindings/bind_adaptive.cpp)
+    cpp/bindings/bind_adaptive.cpp
+    cpp/bindings/bind_online.cpp)
   target_link_libraries(_core PRIVATE hexapilot_core)
   target_compile_definitions(_core PRIVATE HEXAPILOT_VERSION="${SKBUILD_PROJECT_VERSION}")
   install(TARGETS _core DESTINATION hexapilot)
@@ -121,11 +133,14 @@ if(HEXAPILOT_TESTS)
     tests/cpp/test_loop.cpp
     tests/cpp/test_lanes.cpp
     tests/cpp/test_washout.cpp
+    tests/cpp/test_cueing.cpp
     tests/cpp/test_adaptive.cpp
     tests/cpp/test_preset.cpp
     tests/cpp/test_packets.cpp
     tests/cpp/test_sequencer.cpp
-    tests/cpp/test_adapter.cpp)
+    tests/cpp/test_adapter.cpp
+    tests/cpp/test_motion_core.cpp
+    tests/cpp/test_recorder.cpp)
   target_link_libraries(hexapilot_tests PRIVATE hexapilot_core GTest::gtest_main)
   include(GoogleTest)
   gtest_discover_tests(hexapilot_tests DISCOVERY_TIMEOUT 120)
@@ -136,6 +151,10 @@ if(HEXAPILOT_TESTS)
     target_link_libraries(hexapilot_alloc_tests PRIVATE hexapilot_core GTest::gtest_main
                           -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
     gtest_discover_tests(hexapilot_alloc_tests DISCOVERY_TIMEOUT 120)
+    add_executable(hexapilot_alloc_online_tests tests/cpp/test_alloc_online.cpp)
+    target_link_libraries(hexapilot_alloc_online_tests PRIVATE hexapilot_core GTest::gtest_main
+                          -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
+    gtest_discover_tests(hexapilot_alloc_online_tests DISCOVERY_TIMEOUT 120)
   endif()
 endif()
 

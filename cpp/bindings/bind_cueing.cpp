@@ -1,10 +1,13 @@
 // Python binding of the classical washout (washout.hpp): its validated parameters and one run over
-// a sampled aircraft motion. The run releases the GIL.
+// a sampled aircraft motion; and the cueing stages after the platform (cueing.hpp, vestibular.hpp)
+// over whole series. The runs release the GIL.
 #include <algorithm>
 #include <iterator>
 #include <stdexcept>
 
 #include "common.hpp"
+#include "cueing_common.hpp"
+#include "hexapilot/vestibular.hpp"
 #include "hexapilot/washout.hpp"
 
 namespace hexapilot::bindings {
@@ -41,9 +44,53 @@ py::array_t<double, py::array::c_style | py::array::forcecast> rows3(const py::h
   return a;
 }
 
+template <int N>
+py::tuple state_space(const vestibular::StateSpace<N>& s) {
+  py::array_t<double> A({N, N}), B({N, 1}), C({1, N});
+  for (int i = 0; i < N; ++i) {
+    for (int j = 0; j < N; ++j) A.mutable_at(i, j) = s.A(i, j);
+    B.mutable_at(i, 0) = s.B[i];
+    C.mutable_at(0, i) = s.C[i];
+  }
+  return py::make_tuple(A, B, C, s.D);
+}
+
+// The vestibular models' constants and state-space realisations (vestibular.hpp).
+void init_vestibular(py::module_& m) {
+  const auto& o = vestibular::kOtolith;
+  const auto& c = vestibular::kCanal;
+  py::dict oto;
+  oto["K"] = o.K, oto["tau_a"] = o.tau_a, oto["tau_L"] = o.tau_L, oto["tau_S"] = o.tau_S;
+  m.attr("OTOLITH") = oto;
+  py::dict canal;
+  canal["T_L"] = py::make_tuple(c.T_L[0], c.T_L[1], c.T_L[2]), canal["T_S"] = c.T_S, canal["T_a"] = c.T_a;
+  m.attr("CANAL") = canal;
+  py::tuple names(vestibular::kChannels), thresholds(vestibular::kChannels);
+  for (int i = 0; i < vestibular::kChannels; ++i)
+    names[i] = vestibular::kChannelNames[i], thresholds[i] = vestibular::kThresholds[i];
+  m.attr("CHANNELS") = names;
+  m.attr("THRESHOLDS") = thresholds;
+  m.def(
+      "otolith_state_space", [] { return state_space(vestibular::otolith_model()); },
+      "The otolith model K (1 + tau_a s) / ((1 + tau_L s)(1 + tau_S s)) as (A (2, 2), B (2, 1), C (1, 2), "
+      "D): "
+      "x' = A x + B f, perceived = C x + D f (vestibular.hpp).");
+  m.def(
+      "canal_state_space",
+      [](int axis) {
+        if (axis < 0 || axis > 2) throw py::value_error("axis must be 0 (roll), 1 (pitch) or 2 (yaw)");
+        return state_space(vestibular::canal_model(axis));
+      },
+      py::arg("axis"),
+      "The canal model T_L T_a s^2 / ((1 + T_L s)(1 + T_S s)(1 + T_a s)) of axis 0 (roll), 1 (pitch) or 2 "
+      "(yaw) "
+      "as (A (3, 3), B (3, 1), C (1, 3), D) (vestibular.hpp).");
+}
+
 }  // namespace
 
 void init_cueing(py::module_& m) {
+  init_vestibular(m);
   auto cls = py::class_<WashoutParams>(m, "ClassicalWashout", R"doc(
 The classical washout's parameters (Reid and Nahon), validated; see docs/cueing.md.
 
@@ -258,6 +305,117 @@ rot_frequency, rot_damping : (3,) [rad/s], [-], > 0
       },
       py::arg("dt"), py::arg("u"), py::arg("u_dot"), py::arg("u_ddot"),
       "A Trajectory of kind 'sampled' (held acceleration between samples t_k = k dt).");
+
+  // The stages after the platform (cueing.hpp, vestibular.hpp), over whole series.
+  {
+    py::tuple names(kPoseAxes);
+    for (int i = 0; i < kPoseAxes; ++i) names[i] = pose_axis_names()[i];
+    m.attr("POSE_AXES") = names;
+  }
+  m.def(
+      "workspace_ranges",
+      [](const Platform& p, double tolerance) {
+        AxisRanges r;
+        try {
+          r = workspace_ranges(p, tolerance);
+        } catch (const std::invalid_argument& e) {
+          throw py::value_error(e.what());
+        }
+        return array_of(r);
+      },
+      py::arg("platform"), py::arg("tolerance") = 1e-4,
+      "Pure-axis ranges about home, (6, 2) [lower < 0, upper > 0] per pose axis [m, rad]: bisection on\n"
+      "inverse kinematics along each axis of u alone, up to 1 m or 1 rad, to `tolerance`.");
+  m.def(
+      "head_motion",
+      [](const py::object& u, const py::object& u_dot, const py::object& u_ddot, const py::object& head,
+         double gravity) {
+        auto a = rows_of(u, "u", 6);
+        auto b = rows_of(u_dot, "u_dot", 6, a.shape(0));
+        auto c = rows_of(u_ddot, "u_ddot", 6, a.shape(0));
+        const Vec3 h = as_vector<3>(head, "head");
+        std::unique_ptr<HeadMotion> hm;
+        try {
+          hm = std::make_unique<HeadMotion>(h, gravity);
+        } catch (const std::invalid_argument& e) {
+          throw py::value_error(e.what());
+        }
+        const py::ssize_t n = a.shape(0);
+        py::array_t<double> f({n, py::ssize_t(3)}), w({n, py::ssize_t(3)});
+        const double *pa = a.data(), *pb = b.data(), *pc = c.data();
+        double *pf = f.mutable_data(), *pw = w.mutable_data();
+        {
+          py::gil_scoped_release release;
+          for (py::ssize_t k = 0; k < n; ++k) {
+            Vec6 x, y, z;
+            for (int i = 0; i < 6; ++i) x[i] = pa[6 * k + i], y[i] = pb[6 * k + i], z[i] = pc[6 * k + i];
+            Vec3 fo, wo;
+            hm->evaluate(x, y, z, fo, wo);
+            for (int i = 0; i < 3; ++i) pf[3 * k + i] = fo[i], pw[3 * k + i] = wo[i];
+          }
+        }
+        return py::make_tuple(f, w);
+      },
+      py::arg("u"), py::arg("u_dot"), py::arg("u_ddot"), py::arg("head"), py::arg("gravity"),
+      "Specific force and angular velocity at the head, pilot's frame: (N, 3) each (cueing.hpp's "
+      "HeadMotion).");
+  m.def(
+      "perceive",
+      [](double dt, const py::object& force, const py::object& rate) {
+        auto f = rows_of(force, "specific_force", 3);
+        auto r = rows_of(rate, "angular_velocity", 3, f.shape(0));
+        std::unique_ptr<vestibular::Perception> per;
+        try {
+          per = std::make_unique<vestibular::Perception>(dt);
+        } catch (const std::invalid_argument& e) {
+          throw py::value_error(e.what());
+        }
+        const py::ssize_t n = f.shape(0);
+        py::array_t<double> pf({n, py::ssize_t(3)}), pw({n, py::ssize_t(3)});
+        const double *a = f.data(), *b = r.data();
+        double *x = pf.mutable_data(), *y = pw.mutable_data();
+        {
+          py::gil_scoped_release release;
+          for (py::ssize_t k = 0; k < n; ++k) {
+            const Vec3 fk(a[3 * k], a[3 * k + 1], a[3 * k + 2]), wk(b[3 * k], b[3 * k + 1], b[3 * k + 2]);
+            if (k == 0) per->reset(fk, wk);
+            Vec3 po, qo;
+            per->step(fk, wk, po, qo);
+            for (int i = 0; i < 3; ++i) x[3 * k + i] = po[i], y[3 * k + i] = qo[i];
+          }
+        }
+        return py::make_tuple(pf, pw);
+      },
+      py::arg("dt"), py::arg("specific_force"), py::arg("angular_velocity"),
+      "The otolith and canal models on (N, 3) series at step dt, from steady state for the first sample\n"
+      "(vestibular.hpp's Perception): (perceived_force, perceived_rate), (N, 3) each.");
+  m.def(
+      "cueing_metrics",
+      [](double dt, const py::object& pa, const py::object& ps, const py::object& u, const py::object& home,
+         const py::object& ranges, const py::object& tau, bool ok) {
+        auto a = rows_of(pa, "perceived_aircraft", 6);
+        const py::ssize_t n = a.shape(0);
+        auto s = rows_of(ps, "perceived_platform", 6, n);
+        auto q = rows_of(u, "u", 6, n);
+        auto t = rows_of(tau, "tau", 6, n);
+        std::unique_ptr<CueingScore> score;
+        try {
+          score = std::make_unique<CueingScore>(as_vector<6>(home, "home"), ranges_of(ranges), dt);
+        } catch (const std::invalid_argument& e) {
+          throw py::value_error(e.what());
+        }
+        for (py::ssize_t k = 0; k < n; ++k) {
+          Vec6 x, y, z, w;
+          for (int i = 0; i < 6; ++i)
+            x[i] = a.at(k, i), y[i] = s.at(k, i), z[i] = q.at(k, i), w[i] = t.at(k, i);
+          score->add(x, y, z, w);
+        }
+        return metrics_dict(score->result(ok));
+      },
+      py::arg("dt"), py::arg("perceived_aircraft"), py::arg("perceived_platform"), py::arg("u"),
+      py::arg("home"), py::arg("ranges"), py::arg("tau"), py::arg("ok"),
+      "The metrics of a run (cueing.hpp's CueingScore) over (N, 6) series at step dt: a dict of rms_error,\n"
+      "false_cue_time, correlation, workspace_used, peak_torque (6,), duration, cost, samples.");
 }
 
 }  // namespace hexapilot::bindings

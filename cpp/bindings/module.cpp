@@ -94,4 +94,5 @@ PYBIND11_MODULE(_core, m) {
   init_loop(m);
   init_cueing(m);
   init_preset(m);
+  init_online(m);
 }

@@ -1,7 +1,6 @@
 """The motion computer's online interfaces (docs/online.md): the host's packets and the command
 stream (``packets``), a recorded session (``session``), building and running the computer
-(``computer``), hosts (``host``: send a recorded motion, fly JSBSim live), and the telemetry
-for viewers (``telemetry``, ``telemetry_server``)."""
+(``computer``), and hosts (``host``: send a recorded motion, fly JSBSim live)."""
 
 from hexapilot.online.packets import (  # noqa: F401
     decode_command,
