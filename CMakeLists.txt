@@ -140,7 +140,8 @@ if(HEXAPILOT_TESTS)
     tests/cpp/test_sequencer.cpp
     tests/cpp/test_adapter.cpp
     tests/cpp/test_motion_core.cpp
-    tests/cpp/test_recorder.cpp)
+    tests/cpp/test_recorder.cpp
+    tests/cpp/test_motion_pipeline.cpp)
   target_link_libraries(hexapilot_tests PRIVATE hexapilot_core GTest::gtest_main)
   include(GoogleTest)
   gtest_discover_tests(hexapilot_tests DISCOVERY_TIMEOUT 120)
