@@ -17,6 +17,7 @@ from hexapilot.cli.options import add_platform_option, platform_from_arg
 from hexapilot.cueing.chain import cue, default_washout
 from hexapilot.cueing.flight import AIRCRAFT, DEFAULT_MANOEUVRE, MANOEUVRES, fly
 from hexapilot.cueing.motion import AircraftMotion
+from hexapilot.online.host import fly_live
 from hexapilot.studies import cue as cue_study
 
 
@@ -32,10 +33,17 @@ def register(sub) -> None:
         "fly",
         help="fly a JSBSim manoeuvre and record it to CSV",
         description="Fly a trimmed manoeuvre in JSBSim (hexapilot[aircraft]) and write the "
-        "motion at the pilot's head (pilot's frame) as CSV (docs/cueing.md).",
+        "motion at the pilot's head (pilot's frame) as CSV (docs/cueing.md); or, with --live, fly "
+        "it in real time with JSBSim sending FlightGear's native FDM packet to a motion computer "
+        "(docs/online.md).",
     )
     _source_options(p, csv=False)
-    p.add_argument("--out", required=True, metavar="FILE.csv")
+    out = p.add_mutually_exclusive_group(required=True)
+    out.add_argument("--out", metavar="FILE.csv")
+    out.add_argument("--live", metavar="HOST:PORT",
+                     help="fly in real time, JSBSim sending FlightGear's packet here (`hexapilot serve`)")
+    p.add_argument("--live-rate", type=float, default=60.0, metavar="HZ",
+                   help="--live: packets per second (default 60)")
     p.add_argument("--overwrite", action="store_true")
     p.set_defaults(func=cmd_fly)
 
@@ -123,6 +131,8 @@ def cmd_fly(args) -> int:
     args : argparse.Namespace
         The parsed options (see :func:`register`).
     """
+    if args.live:
+        return _fly_live(args)
     out = Path(args.out)
     if out.exists() and not args.overwrite:
         raise ValueError(f"{out} exists (use --overwrite)")
@@ -132,6 +142,18 @@ def cmd_fly(args) -> int:
         f"{m.source['aircraft']} {m.source['manoeuvre']}: {m.t.size} samples over {m.duration:g} s at "
         f"{m.source['rate_hz']:g} Hz; wrote {out}"
     )
+    return 0
+
+
+def _fly_live(args) -> int:
+    if not args.aircraft:
+        raise ValueError("give --aircraft (" + ", ".join(sorted(AIRCRAFT)) + ")")
+    if not args.live_rate > 0:
+        raise ValueError(f"--live-rate must be > 0 Hz, got {args.live_rate}")
+    n = fly_live(args.aircraft, args.live, args.manoeuvre, duration=args.duration,
+                 rate=args.live_rate, model_rate=args.rate)
+    print(f"{args.aircraft}: flew {n} JSBSim steps in real time, FlightGear packets at "
+          f"{args.live_rate:g} Hz to {args.live}")
     return 0
 
 
