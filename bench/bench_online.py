@@ -45,7 +45,12 @@ from hexapilot.cueing.omct import DEFAULT_AMPLITUDES
 from hexapilot.online import packets as pk
 from hexapilot.online.computer import make_computer, park_and_stop
 
-TARGETS = {"tick_p99_us": 50.0, "tick_max_us": 500.0, "miss_rate_loaded": 1e-4, "latency_p99_us": 1500.0}
+TARGETS = {
+    "tick_p99_us": 50.0,
+    "tick_max_us": 500.0,
+    "miss_rate_loaded": 1e-4,
+    "latency_p99_us": 1500.0,
+}
 
 
 def _load() -> str:
@@ -99,8 +104,22 @@ def _ga_load(seconds: float):
     """A GA on every core beside the computer: `hexapilot tune` on path1, big enough to last."""
     out = tempfile.mkdtemp(prefix="bench_online_ga_")
     return subprocess.Popen(
-        [sys.executable, "-m", "hexapilot.cli", "tune", "--scenario", "path1", "--population", "200",
-         "--generations", "1000", "--seed", "1", "--out", str(Path(out) / "ga")],
+        [
+            sys.executable,
+            "-m",
+            "hexapilot.cli",
+            "tune",
+            "--scenario",
+            "path1",
+            "--population",
+            "200",
+            "--generations",
+            "1000",
+            "--seed",
+            "1",
+            "--out",
+            str(Path(out) / "ga"),
+        ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
@@ -166,7 +185,11 @@ def delay_through_udp(rate: float = 500.0, fraction: float = 0.1) -> dict:
     """The OMCT's step test of each direct channel, sent through UDP to the running computer."""
     p = _core.Platform()
     g = p.gravity
-    settings = {"translation_bounds": (0.5, 2.0, 20.0), "rotation_bounds": (1.0, 4.0, 40.0), "fade_time": 0.3}
+    settings = {
+        "translation_bounds": (0.5, 2.0, 20.0),
+        "rotation_bounds": (1.0, 4.0, 40.0),
+        "fade_time": 0.3,
+    }
     results = {}
     for test in DELAY_TESTS:
         drain = Drain(keep=True)
@@ -190,8 +213,12 @@ def delay_through_udp(rate: float = 500.0, fraction: float = 0.1) -> dict:
                         w[test.input_channel - 3] = amp
                     else:
                         f[test.input_channel] += amp
-                sock.sendto(pk.encode_host_packet(k, now, "mda", "engage" if k == 0 else None, force=f, rate=w),
-                            addr)
+                sock.sendto(
+                    pk.encode_host_packet(
+                        k, now, "mda", "engage" if k == 0 else None, force=f, rate=w
+                    ),
+                    addr,
+                )
                 k += 1
                 if step_at is not None and time.monotonic() - step_at > 1.5:
                     break
@@ -247,24 +274,36 @@ def main(argv=None) -> int:
         r = soak(args.minutes, args.load)
         report["soak"] = r
         t, lat = r["tick_us"], r["latency_us"]
-        print(f"soak {r['minutes']:g} min ({r['load']}), load average before {r['loadavg_before']}, "
-              f"median during {r['loadavg_during_median']:.2f}, after {r['loadavg_after']}; realtime {r['realtime']}")
-        print(f"| ticks | misses (rate) | tick p50 / p99 / max [us] | latency p50 / p99 / max [us] |")
+        print(
+            f"soak {r['minutes']:g} min ({r['load']}), load average before {r['loadavg_before']}, "
+            f"median during {r['loadavg_during_median']:.2f}, after {r['loadavg_after']}; realtime {r['realtime']}"
+        )
+        print(
+            "| ticks | misses (rate) | tick p50 / p99 / max [us] | latency p50 / p99 / max [us] |"
+        )
         print("| ---: | ---: | ---: | ---: |")
-        print(f"| {r['ticks']} | {r['deadline_misses']} ({100 * r['miss_rate']:.4f} %) | "
-              f"{t['p50']} / {t['p99']} / {t['max']} | {lat['p50']} / {lat['p99']} / {lat['max']} |")
-        print(f"targets: tick p99 < {TARGETS['tick_p99_us']} us ({'met' if t['p99'] < 50 else 'NOT met'}), "
-              f"max < {TARGETS['tick_max_us']} us ({'met' if t['max'] < 500 else 'NOT met'}), "
-              f"latency p99 < {TARGETS['latency_p99_us']} us ({'met' if lat['p99'] < 1500 else 'NOT met'})")
+        print(
+            f"| {r['ticks']} | {r['deadline_misses']} ({100 * r['miss_rate']:.4f} %) | "
+            f"{t['p50']} / {t['p99']} / {t['max']} | {lat['p50']} / {lat['p99']} / {lat['max']} |"
+        )
+        print(
+            f"targets: tick p99 < {TARGETS['tick_p99_us']} us ({'met' if t['p99'] < 50 else 'NOT met'}), "
+            f"max < {TARGETS['tick_max_us']} us ({'met' if t['max'] < 500 else 'NOT met'}), "
+            f"latency p99 < {TARGETS['latency_p99_us']} us ({'met' if lat['p99'] < 1500 else 'NOT met'})"
+        )
     if args.delay or args.no_soak:
         d = delay_through_udp()
         report["delay"] = d
-        print(f"transport delay through UDP (host at {d['rate_hz']:g} Hz), load average {d['loadavg']}:")
+        print(
+            f"transport delay through UDP (host at {d['rate_hz']:g} Hz), load average {d['loadavg']}:"
+        )
         print("| axis | online [ms] | commanded [ms] | offline delay.py [ms] |")
         print("| --- | ---: | ---: | ---: |")
         for name, r in d["axes"].items():
-            print(f"| {name} | {1e3 * r.get('delay_s', float('nan')):.1f} | "
-                  f"{1e3 * r.get('command_delay_s', float('nan')):.1f} | {1e3 * d['offline'][name]:.1f} |")
+            print(
+                f"| {name} | {1e3 * r.get('delay_s', float('nan')):.1f} | "
+                f"{1e3 * r.get('command_delay_s', float('nan')):.1f} | {1e3 * d['offline'][name]:.1f} |"
+            )
         print(f"worst {1e3 * d['worst_s']:.1f} ms; Part 60: {d['part60']}")
     print(json.dumps(report, indent=1, default=str))
     return 0

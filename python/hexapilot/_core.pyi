@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['Adaptation', 'ClassicalWashout', 'Controller', 'ForwardKinematicsError', 'LegMargins', 'Limits', 'ParameterError', 'Pilot', 'Platform', 'Preset', 'SingularConfigurationError', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'controller_names', 'cost_weights', 'estimate_count', 'gene_names', 'loop_defaults', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'simd_info', 'trajectory']
+__all__: list[str] = ['Adaptation', 'CANAL', 'CHANNELS', 'COMMAND_PACKET_SIZE', 'ClassicalWashout', 'Controller', 'ENVELOPE_LIMITS', 'FAULT_CAUSES', 'FGNETFDM_SIZE', 'ForwardKinematicsError', 'HOST_PACKET_SIZE', 'LegMargins', 'Limits', 'MOTION_STATES', 'MotionComputer', 'MotionReplay', 'OTOLITH', 'PACKET_REASONS', 'POSE_AXES', 'ParameterError', 'Pilot', 'Platform', 'Preset', 'SingularConfigurationError', 'THRESHOLDS', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'canal_state_space', 'controller_names', 'cost_weights', 'cueing_metrics', 'decode_command_packet', 'estimate_count', 'gene_names', 'head_motion', 'loop_defaults', 'motion_settings_defaults', 'otolith_state_space', 'parse_fgnetfdm', 'parse_host_packet', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'perceive', 'simd_info', 'trajectory', 'workspace_ranges']
 class WorkspaceError(ValueError):
     """
     A pose outside the workspace: the message names the leg(s) and by how much the loop fails to close.
@@ -883,6 +883,68 @@ class Preset:
     @property
     def washout(self) -> ClassicalWashout:
         ...
+class MotionComputer:
+    """
+    The motion computer's loop thread (C++): MotionComputer(platform, controller, washout, listen, *,
+    send="", out="", duration=0, realtime=True, priority=80, head=(0, 0, 0.25), actuator=None,
+    settings_json="", platform_name="", **settings). ``actuator`` (a dict: delay [s], bandwidth [Hz],
+    fail_after) runs the simulated drive instead of the simulated mechanism. ``settings`` are
+    motion_settings_defaults()'s keys.
+    """
+    def __init__(self, platform: Platform, controller: Controller, washout: ClassicalWashout, listen: str, *, send: str = '', out: str = '', duration: typing.SupportsFloat | typing.SupportsIndex = 0.0, realtime: bool = True, priority: typing.SupportsInt | typing.SupportsIndex = 80, head: typing.Any = None, actuator: typing.Any = None, settings_json: str = '', platform_name: str = '', **kwargs) -> None:
+        ...
+    def latest(self) -> dict:
+        """
+        The newest command the recorder has drained (a dict, decode_command's fields).
+        """
+    def request(self, command: str) -> None:
+        """
+        engage, park or reset, taken at the next tick.
+        """
+    def start(self) -> None:
+        ...
+    def stop(self) -> None:
+        ...
+    def summary(self) -> str:
+        """
+        session.json's content, now.
+        """
+    def wait(self, timeout: typing.SupportsFloat | typing.SupportsIndex) -> bool:
+        """
+        Wait up to timeout seconds for the loop to end; True if it ended.
+        """
+    @property
+    def host_age(self) -> float:
+        ...
+    @property
+    def port(self) -> int:
+        ...
+    @property
+    def rate(self) -> float:
+        ...
+    @property
+    def running(self) -> bool:
+        ...
+    @property
+    def state(self) -> str:
+        ...
+    @property
+    def ticks(self) -> int:
+        ...
+class MotionReplay:
+    """
+    The motion computer's tick stepped by hand (no clock, no socket), for replaying a recorded session:
+    MotionReplay(platform, controller, washout, *, head=None, actuator=None, **settings) as MotionComputer;
+    receive(data) per datagram of a tick, then tick(missed) -> the command packet (bytes).
+    """
+    def __init__(self, platform: Platform, controller: Controller, washout: ClassicalWashout, *, head: typing.Any = None, actuator: typing.Any = None, **kwargs) -> None:
+        ...
+    def receive(self, data: bytes) -> str:
+        ...
+    def request(self, command: str) -> None:
+        ...
+    def tick(self, missed: bool = False) -> bytes:
+        ...
 def _sampled_trajectory(dt: typing.SupportsFloat | typing.SupportsIndex, u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any) -> Trajectory:
     """
     A Trajectory of kind 'sampled' (held acceleration between samples t_k = k dt).
@@ -899,6 +961,10 @@ def adaptation_gene_bounds(name: str) -> list[tuple[float, float]]:
     """
     (low, high) of each augmentation gene of controller `name`, after the outer loop's genes.
     """
+def canal_state_space(axis: typing.SupportsInt | typing.SupportsIndex) -> tuple:
+    """
+    The canal model T_L T_a s^2 / ((1 + T_L s)(1 + T_S s)(1 + T_a s)) of axis 0 (roll), 1 (pitch) or 2 (yaw) as (A (3, 3), B (3, 1), C (1, 3), D) (vestibular.hpp).
+    """
 def controller_names() -> list[str]:
     """
     Names of every controller the core builds, in order: 'ctc', 'nct', then the augmented ones (docs/adaptive.md).
@@ -906,6 +972,15 @@ def controller_names() -> list[str]:
 def cost_weights(platform: Platform) -> numpy.ndarray:
     """
     The weights w_n of Eq. 39: [1, 1, 1, r, r, r] with r the platform radius [m].
+    """
+def cueing_metrics(dt: typing.SupportsFloat | typing.SupportsIndex, perceived_aircraft: typing.Any, perceived_platform: typing.Any, u: typing.Any, home: typing.Any, ranges: typing.Any, tau: typing.Any, ok: bool) -> dict:
+    """
+    The metrics of a run (cueing.hpp's CueingScore) over (N, 6) series at step dt: a dict of rms_error,
+    false_cue_time, correlation, workspace_used, peak_torque (6,), duration, cost, samples.
+    """
+def decode_command_packet(data: bytes) -> typing.Any:
+    """
+    The C++ decoder of a command packet (a dict), or None for a wrong size, magic or version.
     """
 def estimate_count(name: str) -> int:
     """
@@ -915,9 +990,29 @@ def gene_names(kind: str) -> list[str]:
     """
     Names of the genes of 'ctc' (12), 'nct' (16) or an augmented controller (docs/adaptive.md), in order.
     """
+def head_motion(u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any, head: typing.Any, gravity: typing.SupportsFloat | typing.SupportsIndex) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+    """
+    Specific force and angular velocity at the head, pilot's frame: (N, 3) each (cueing.hpp's HeadMotion).
+    """
 def loop_defaults() -> dict:
     """
     The closed loop's defaults (LoopSettings): t_span [s], dt [s], hold, error_bound [m], max_series_bytes.
+    """
+def motion_settings_defaults() -> dict:
+    """
+    The motion computer's default settings, by the keyword names MotionComputer takes.
+    """
+def otolith_state_space() -> tuple:
+    """
+    The otolith model K (1 + tau_a s) / ((1 + tau_L s)(1 + tau_S s)) as (A (2, 2), B (2, 1), C (1, 2), D): x' = A x + B f, perceived = C x + D f (vestibular.hpp).
+    """
+def parse_fgnetfdm(data: bytes) -> tuple:
+    """
+    Parse a FlightGear native FDM packet (v24) into an MDA sample at the pilot's head (pilot's frame, SI): (reason, sample dict or None).
+    """
+def parse_host_packet(data: bytes) -> tuple:
+    """
+    Parse a hexapilot input packet: (reason, sample dict or None); reason 'ok' or why it was refused.
     """
 def payload_parameter_names() -> list[str]:
     ...
@@ -928,6 +1023,11 @@ def payload_parameters(platform: Platform) -> typing.Annotated[numpy.typing.NDAr
 def payload_regressor(platform: Platform, u: typing.Any, u_dot: typing.Any, a: typing.Any) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
     """
     Y (6, 10) with M_p a + h_p = Y theta: the platform's share of Mbar a + hbar (docs/adaptive.md).
+    """
+def perceive(dt: typing.SupportsFloat | typing.SupportsIndex, specific_force: typing.Any, angular_velocity: typing.Any) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+    """
+    The otolith and canal models on (N, 3) series at step dt, from steady state for the first sample
+    (vestibular.hpp's Perception): (perceived_force, perceived_rate), (N, 3) each.
     """
 def simd_info() -> dict:
     """
@@ -943,4 +1043,21 @@ def trajectory(name: str, amplitude: typing.Any = None, frequency: typing.Any = 
     t = 0) or "twist" (psi = 0.2 sin(pi t)), about `home` (default u0). amplitude [m or rad] and
     frequency [rad/s] override the scenario's.
     """
+def workspace_ranges(platform: Platform, tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.0001) -> numpy.ndarray:
+    """
+    Pure-axis ranges about home, (6, 2) [lower < 0, upper > 0] per pose axis [m, rad]: bisection on
+    inverse kinematics along each axis of u alone, up to 1 m or 1 rad, to `tolerance`.
+    """
+CANAL: dict = {'T_L': (6.1, 5.3, 10.2), 'T_S': 0.1, 'T_a': 30.0}
+CHANNELS: tuple = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
+COMMAND_PACKET_SIZE: int = 608
+ENVELOPE_LIMITS: tuple = ('none', 'workspace', 'crank_angle', 'crank_rate', 'rod_angle', 'torque')
+FAULT_CAUSES: tuple = ('none', 'envelope', 'overrun', 'adapter', 'diverged')
+FGNETFDM_SIZE: int = 408
+HOST_PACKET_SIZE: int = 120
+MOTION_STATES: tuple = ('settled', 'engaging', 'engaged', 'parking', 'fault')
+OTOLITH: dict = {'K': 0.4, 'tau_a': 13.2, 'tau_L': 5.33, 'tau_S': 0.66}
+PACKET_REASONS: tuple = ('ok', 'size', 'magic', 'version', 'mode', 'nonfinite', 'range', 'sequence', 'duplicate', 'flood')
+POSE_AXES: tuple = ('x (surge)', 'y (sway)', 'z (heave)', 'theta (pitch)', 'phi (roll)', 'psi (yaw)')
+THRESHOLDS: tuple = (0.063, 0.057, 0.154, 0.03560471674068432, 0.03612831551628262, 0.026179938779914945)
 __version__: str

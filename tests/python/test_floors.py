@@ -116,12 +116,15 @@ def test_only_the_extension_is_imported_through_the_package_root():
 
 
 def test_importing_a_scenario_loads_neither_deap_nor_scipy_signal():
-    """Reading a scenario needs neither the GA (DEAP) nor the vestibular filters
-    (scipy.signal); a cueing scenario loads the cueing domain, and the GA is loaded to tune."""
+    """Reading a scenario needs neither the GA (DEAP) nor the cueing domain (nor scipy.signal,
+    which nothing in the package needs now that the vestibular filters are the core's); a cueing
+    scenario loads the cueing domain, and the GA is loaded to tune."""
     code = (
         "import sys; from hexapilot import scenario; scenario.load_scenario('path1'); "
-        "print('deap' in sys.modules, 'scipy.signal' in sys.modules); "
-        "scenario.load_scenario('cue_f16_doublet'); print('scipy.signal' in sys.modules); "
+        "print('deap' in sys.modules, 'scipy.signal' in sys.modules "
+        "or 'hexapilot.cueing.perception' in sys.modules); "
+        "scenario.load_scenario('cue_f16_doublet'); "
+        "print('hexapilot.cueing.perception' in sys.modules); "
         "from hexapilot import tuning; tuning.tune; print('deap' in sys.modules)"
     )
     out = subprocess.run(

@@ -13,7 +13,6 @@ import signal
 import socket
 import subprocess
 import sys
-import threading
 import time
 
 import numpy as np
@@ -117,10 +116,14 @@ def test_jsbsim_engages_flies_and_the_watchdog_parks(session_dir):
     assert np.all(np.diff(cueing) == 1)
     f = np.vstack([[0.0, 0.0, p.gravity], s.commands["cue_force"][cueing]])
     w = np.vstack([[0.0, 0.0, 0.0], s.commands["cue_rate"][cueing]])
-    wo = _core._washout(default_washout(p), np.asarray(p.home_pose), p.gravity, 1.0 / s.rate_hz, f, w)
+    wo = _core._washout(
+        default_washout(p), np.asarray(p.home_pose), p.gravity, 1.0 / s.rate_hz, f, w
+    )
     online = s.commands["pose_command"][cueing]
     limited = (s.commands["flags"][cueing] & pk.FLAGS["limited"]) != 0
-    np.testing.assert_allclose(online[~limited], wo["u"][: len(cueing)][~limited], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        online[~limited], wo["u"][: len(cueing)][~limited], rtol=0, atol=1e-12
+    )
     assert k0 > 0
 
 
@@ -189,7 +192,10 @@ def test_hostile_traffic_is_counted_and_never_leaves_the_envelope(session_dir):
     assert rej["nonfinite"] == sent["nan"]
     assert rej["duplicate"] >= sent["dup"] // 2  # a duplicate after a lost one is the newest: used
     assert rej["flood"] > 10000
-    assert rej["size"] + rej["version"] + rej["range"] + rej["nonfinite"] >= sent["garbage"] + sent["nan"]
+    assert (
+        rej["size"] + rej["version"] + rej["range"] + rej["nonfinite"]
+        >= sent["garbage"] + sent["nan"]
+    )
     received = summary["packets"]["received"] + summary["packets"]["kernel_dropped"]
     assert received == sum(v for k, v in sent.items() if k != "lost")
     _inside_the_envelope(p, [pk.decode_command(r.tobytes()) for r in s.commands])
@@ -198,7 +204,9 @@ def test_hostile_traffic_is_counted_and_never_leaves_the_envelope(session_dir):
 def test_a_hexapilot_host_engages_and_parks_by_command(session_dir):
     p = _core.Platform()
     motion = fly("f16", "doublet", duration=2.5, rate=60.0)
-    mc = make_computer(p, "127.0.0.1:0", format="hexapilot", out=str(session_dir), realtime=False, **FAST)
+    mc = make_computer(
+        p, "127.0.0.1:0", format="hexapilot", out=str(session_dir), realtime=False, **FAST
+    )
     mc.start()
     try:
         send_motion(motion, f"127.0.0.1:{mc.port}", "hexapilot", rate=100.0)
@@ -209,7 +217,12 @@ def test_a_hexapilot_host_engages_and_parks_by_command(session_dir):
         park_and_stop(mc)
     s = read_session(session_dir)
     runs = _state_runs(s)
-    assert runs[runs[0] == "settled" :] == ["engaging", "engaged", "parking", "settled"]  # engage with packet 0
+    assert runs[runs[0] == "settled" :] == [
+        "engaging",
+        "engaged",
+        "parking",
+        "settled",
+    ]  # engage with packet 0
     # Parked by the host's command, before the watchdog could: no host_lost before parking.
     first_parking = int(np.flatnonzero(s.commands["state"] == 3)[0])
     lost = [e["tick"] for e in s.events if e["event"] == "host_lost"]

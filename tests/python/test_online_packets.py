@@ -39,7 +39,9 @@ def test_fgnetfdm_built_by_struct_parses_in_the_core():
     np.testing.assert_allclose(s["rate"], [0.1, 0.05, -0.02], rtol=1e-6)
     assert s["mode"] == "mda"
     # The encoder's whole-struct layout gives the same bytes at those offsets.
-    enc = pk.encode_fgnetfdm(phidot=0.1, thetadot=-0.05, psidot=0.02, A_X_pilot=1.5, A_Y_pilot=-2.0, A_Z_pilot=-32.0)
+    enc = pk.encode_fgnetfdm(
+        phidot=0.1, thetadot=-0.05, psidot=0.02, A_X_pilot=1.5, A_Y_pilot=-2.0, A_Z_pilot=-32.0
+    )
     assert enc == bytes(buf)
 
 
@@ -74,13 +76,33 @@ def test_euler_rates_from_python_are_undone_by_the_core():
 
 
 def test_host_packet_built_by_struct_parses_in_the_core():
-    data = struct.pack("<4sHBBIId12d", b"HXPI", 1, 1, 1, 4242, 0, 3.25, 0.5, -0.25, 9.5, 0.01, 0.02, 0.03, *[0.0] * 6)
-    assert data == pk.encode_host_packet(4242, 3.25, "mda", "engage", force=[0.5, -0.25, 9.5], rate=[0.01, 0.02, 0.03])
+    data = struct.pack(
+        "<4sHBBIId12d",
+        b"HXPI",
+        1,
+        1,
+        1,
+        4242,
+        0,
+        3.25,
+        0.5,
+        -0.25,
+        9.5,
+        0.01,
+        0.02,
+        0.03,
+        *[0.0] * 6,
+    )
+    assert data == pk.encode_host_packet(
+        4242, 3.25, "mda", "engage", force=[0.5, -0.25, 9.5], rate=[0.01, 0.02, 0.03]
+    )
     reason, s = _core.parse_host_packet(data)
     assert reason == "ok"
     assert (s["mode"], s["command"], s["seq"], s["time"]) == ("mda", "engage", 4242, 3.25)
     np.testing.assert_array_equal(s["force"], [0.5, -0.25, 9.5])
-    dof = pk.encode_host_packet(7, 0.0, "dof", pose=[0.01, 0, -0.02, 0.1, 0, 0], pose_rate=np.arange(6) * 0.1)
+    dof = pk.encode_host_packet(
+        7, 0.0, "dof", pose=[0.01, 0, -0.02, 0.1, 0, 0], pose_rate=np.arange(6) * 0.1
+    )
     reason, s = _core.parse_host_packet(dof)
     assert reason == "ok"
     np.testing.assert_array_equal(s["pose"], [0.01, 0, -0.02, 0.1, 0, 0])
@@ -102,7 +124,11 @@ def test_encoders_refuse_bad_values_by_name():
 
 def test_jsbsim_packets_carry_its_pilot_accelerations_and_body_rates():
     import jsbsim  # the test extra installs it
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock, tempfile.TemporaryDirectory() as tmp:
+
+    with (
+        socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock,
+        tempfile.TemporaryDirectory() as tmp,
+    ):
         sock.bind(("127.0.0.1", 0))
         sock.settimeout(2.0)
         directive = Path(tmp) / "out.xml"
@@ -148,7 +174,14 @@ def test_command_decoders_agree_on_the_cores_bytes():
         cpp = _core.decode_command_packet(data)
         for key in ("seq", "time", "state", "fault", "limit", "input_seq"):
             assert py[key] == cpp[key], key
-        for key in ("crank_angle", "pose", "pose_command", "torque", "platform_force", "perceived_platform_rate"):
+        for key in (
+            "crank_angle",
+            "pose",
+            "pose_command",
+            "torque",
+            "platform_force",
+            "perceived_platform_rate",
+        ):
             np.testing.assert_array_equal(py[key], cpp[key])
     with pytest.raises(ValueError, match="608 bytes"):
         pk.decode_command(data[:-1])

@@ -53,8 +53,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ap.add_argument("--version", action="version", version=f"hexapilot {version()}")
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")
-    for command in (simulate, tune, reproduce, animate, export_mjcf, scenarios, cue, cue_all, omct,
-                    serve, send):
+    for command in (
+        simulate,
+        tune,
+        reproduce,
+        animate,
+        export_mjcf,
+        scenarios,
+        cue,
+        cue_all,
+        omct,
+        serve,
+        send,
+    ):
         command.register(sub)  # fly and cue come from cli/cue.py (docs/cueing.md)
     return ap
 

@@ -40,10 +40,18 @@ def register(sub) -> None:
     _source_options(p, csv=False)
     out = p.add_mutually_exclusive_group(required=True)
     out.add_argument("--out", metavar="FILE.csv")
-    out.add_argument("--live", metavar="HOST:PORT",
-                     help="fly in real time, JSBSim sending FlightGear's packet here (`hexapilot serve`)")
-    p.add_argument("--live-rate", type=float, default=60.0, metavar="HZ",
-                   help="--live: packets per second (default 60)")
+    out.add_argument(
+        "--live",
+        metavar="HOST:PORT",
+        help="fly in real time, JSBSim sending FlightGear's packet here (`hexapilot serve`)",
+    )
+    p.add_argument(
+        "--live-rate",
+        type=float,
+        default=60.0,
+        metavar="HZ",
+        help="--live: packets per second (default 60)",
+    )
     p.add_argument("--overwrite", action="store_true")
     p.set_defaults(func=cmd_fly)
 
@@ -150,10 +158,18 @@ def _fly_live(args) -> int:
         raise ValueError("give --aircraft (" + ", ".join(sorted(AIRCRAFT)) + ")")
     if not args.live_rate > 0:
         raise ValueError(f"--live-rate must be > 0 Hz, got {args.live_rate}")
-    n = fly_live(args.aircraft, args.live, args.manoeuvre, duration=args.duration,
-                 rate=args.live_rate, model_rate=args.rate)
-    print(f"{args.aircraft}: flew {n} JSBSim steps in real time, FlightGear packets at "
-          f"{args.live_rate:g} Hz to {args.live}")
+    n = fly_live(
+        args.aircraft,
+        args.live,
+        args.manoeuvre,
+        duration=args.duration,
+        rate=args.live_rate,
+        model_rate=args.rate,
+    )
+    print(
+        f"{args.aircraft}: flew {n} JSBSim steps in real time, FlightGear packets at "
+        f"{args.live_rate:g} Hz to {args.live}"
+    )
     return 0
 
 

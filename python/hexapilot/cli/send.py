@@ -23,11 +23,21 @@ def register(sub) -> None:
         "or a recorded session) to `hexapilot serve` in real time, as FlightGear's native FDM "
         "packet or hexapilot's MDA packet (which also asks to engage first and to park last).",
     )
-    p.add_argument("source", metavar="SOURCE", help="a motion CSV, a cue run folder or a recorded session")
-    p.add_argument("--to", required=True, metavar="HOST:PORT", help="the motion computer's --listen")
-    p.add_argument("--format", choices=FORMATS, default="fgnetfdm", help="the packets (default fgnetfdm)")
-    p.add_argument("--rate", type=float, default=60.0, metavar="HZ", help="packets per second (default 60)")
-    p.add_argument("--no-engage", action="store_true", help="hexapilot packets: do not ask to engage or park")
+    p.add_argument(
+        "source", metavar="SOURCE", help="a motion CSV, a cue run folder or a recorded session"
+    )
+    p.add_argument(
+        "--to", required=True, metavar="HOST:PORT", help="the motion computer's --listen"
+    )
+    p.add_argument(
+        "--format", choices=FORMATS, default="fgnetfdm", help="the packets (default fgnetfdm)"
+    )
+    p.add_argument(
+        "--rate", type=float, default=60.0, metavar="HZ", help="packets per second (default 60)"
+    )
+    p.add_argument(
+        "--no-engage", action="store_true", help="hexapilot packets: do not ask to engage or park"
+    )
     p.set_defaults(func=cmd_send)
 
 
@@ -43,7 +53,10 @@ def cmd_send(args) -> int:
         motion = load_motion(args.source)
     except (ValueError, FileNotFoundError) as exc:
         raise CliError(str(exc)) from None
-    n = send_motion(motion, args.to, args.format, args.rate, engage=not args.no_engage,
-                    park=not args.no_engage)
-    eprint(f"hexapilot send: {n} packets ({motion.duration:.2f} s at {args.rate:g} Hz) to {args.to}")
+    n = send_motion(
+        motion, args.to, args.format, args.rate, engage=not args.no_engage, park=not args.no_engage
+    )
+    eprint(
+        f"hexapilot send: {n} packets ({motion.duration:.2f} s at {args.rate:g} Hz) to {args.to}"
+    )
     return 0

@@ -32,42 +32,96 @@ def register(sub) -> None:
         "a real-time C++ thread, keeps it in its envelope, sends a command packet per tick to "
         "--send. Ctrl-C parks the platform before it exits.",
     )
-    p.add_argument("--listen", default="127.0.0.1:5500", metavar="HOST:PORT",
-                   help="where the host's packets come (default 127.0.0.1:5500)")
-    p.add_argument("--format", choices=FORMATS, default="fgnetfdm",
-                   help="the host's packets (default fgnetfdm: FlightGear's native FDM v24)")
-    p.add_argument("--mode", choices=("mda", "dof"), default="mda",
-                   help="mda: the host sends aircraft motion, the computer cues (default); dof: poses")
-    p.add_argument("--send", metavar="HOST:PORT", default="", help="the command stream's destination")
-    p.add_argument("--rate", type=float, default=d["rate"], metavar="HZ",
-                   help=f"the loop's rate (default {d['rate']:g} Hz)")
+    p.add_argument(
+        "--listen",
+        default="127.0.0.1:5500",
+        metavar="HOST:PORT",
+        help="where the host's packets come (default 127.0.0.1:5500)",
+    )
+    p.add_argument(
+        "--format",
+        choices=FORMATS,
+        default="fgnetfdm",
+        help="the host's packets (default fgnetfdm: FlightGear's native FDM v24)",
+    )
+    p.add_argument(
+        "--mode",
+        choices=("mda", "dof"),
+        default="mda",
+        help="mda: the host sends aircraft motion, the computer cues (default); dof: poses",
+    )
+    p.add_argument(
+        "--send", metavar="HOST:PORT", default="", help="the command stream's destination"
+    )
+    p.add_argument(
+        "--rate",
+        type=float,
+        default=d["rate"],
+        metavar="HZ",
+        help=f"the loop's rate (default {d['rate']:g} Hz)",
+    )
     add_platform_option(p, help_tail="; default prototype")
     p.add_argument("--out", metavar="DIR", help="record the session into this run folder")
     p.add_argument("--overwrite", action="store_true", help="replace DIR if it exists")
     p.add_argument("--duration", type=float, metavar="S", help="park and stop after S seconds")
-    p.add_argument("--upsampling", choices=("hold", "linear"), default=d["upsampling"],
-                   help="the host's samples at the loop's rate (docs/online.md; default hold)")
-    p.add_argument("--watchdog", type=float, default=d["watchdog_time"], metavar="S",
-                   help=f"host data older than this fades out and parks (default {d['watchdog_time']:g} s)")
-    p.add_argument("--engage-after", type=int, default=d["engage_after"], metavar="N",
-                   help=f"FlightGear hosts: engage after N valid packets in a row (default {d['engage_after']})")
-    p.add_argument("--no-auto-engage", action="store_true",
-                   help="never engage by itself (FlightGear hosts then cannot engage it)")
-    p.add_argument("--park-on-limit", action="store_true",
-                   help="a command beyond the envelope parks (a fault) instead of being limited")
-    p.add_argument("--actuator-delay", type=float, metavar="S",
-                   help="drive the simulated actuators (a pure delay, see --actuator-bandwidth) "
-                   "instead of the simulated mechanism")
-    p.add_argument("--actuator-bandwidth", type=float, metavar="HZ",
-                   help="the simulated actuators' first-order lag (0: none)")
-    p.add_argument("--no-realtime", action="store_true", help="do not ask for SCHED_FIFO and mlockall")
+    p.add_argument(
+        "--upsampling",
+        choices=("hold", "linear"),
+        default=d["upsampling"],
+        help="the host's samples at the loop's rate (docs/online.md; default hold)",
+    )
+    p.add_argument(
+        "--watchdog",
+        type=float,
+        default=d["watchdog_time"],
+        metavar="S",
+        help=f"host data older than this fades out and parks (default {d['watchdog_time']:g} s)",
+    )
+    p.add_argument(
+        "--engage-after",
+        type=int,
+        default=d["engage_after"],
+        metavar="N",
+        help=f"FlightGear hosts: engage after N valid packets in a row (default {d['engage_after']})",
+    )
+    p.add_argument(
+        "--no-auto-engage",
+        action="store_true",
+        help="never engage by itself (FlightGear hosts then cannot engage it)",
+    )
+    p.add_argument(
+        "--park-on-limit",
+        action="store_true",
+        help="a command beyond the envelope parks (a fault) instead of being limited",
+    )
+    p.add_argument(
+        "--actuator-delay",
+        type=float,
+        metavar="S",
+        help="drive the simulated actuators (a pure delay, see --actuator-bandwidth) "
+        "instead of the simulated mechanism",
+    )
+    p.add_argument(
+        "--actuator-bandwidth",
+        type=float,
+        metavar="HZ",
+        help="the simulated actuators' first-order lag (0: none)",
+    )
+    p.add_argument(
+        "--no-realtime", action="store_true", help="do not ask for SCHED_FIFO and mlockall"
+    )
     p.add_argument("--quiet", action="store_true", help="no status line")
     p.set_defaults(func=cmd_serve)
 
 
 def _settings(args) -> dict:
-    s = {"rate": args.rate, "mode": args.mode, "upsampling": args.upsampling,
-         "watchdog_time": args.watchdog, "park_on_command": args.park_on_limit}
+    s = {
+        "rate": args.rate,
+        "mode": args.mode,
+        "upsampling": args.upsampling,
+        "watchdog_time": args.watchdog,
+        "park_on_command": args.park_on_limit,
+    }
     if args.format == "fgnetfdm" or args.engage_after != DEFAULT_SETTINGS["engage_after"]:
         s["engage_after"] = 0 if args.no_auto_engage else args.engage_after
     return s
@@ -83,7 +137,9 @@ def _status_line(computer):
     def show():
         age = computer.host_age
         age_text = "none" if age == float("inf") else f"{age:.2f} s"
-        sys.stderr.write(f"\r{computer.state:9s} ticks {computer.ticks:9d}  host age {age_text:>8s}  ")
+        sys.stderr.write(
+            f"\r{computer.state:9s} ticks {computer.ticks:9d}  host age {age_text:>8s}  "
+        )
         sys.stderr.flush()
 
     return show
@@ -113,21 +169,35 @@ def cmd_serve(args) -> int:
 
     def run(out: str) -> int:
         try:
-            computer = make_computer(platform, args.listen, format=args.format, send=args.send, out=out,
-                                     actuator=actuator, realtime=not args.no_realtime,
-                                     platform_name=platform_name, **settings)
+            computer = make_computer(
+                platform,
+                args.listen,
+                format=args.format,
+                send=args.send,
+                out=out,
+                actuator=actuator,
+                realtime=not args.no_realtime,
+                platform_name=platform_name,
+                **settings,
+            )
         except RuntimeError as exc:  # a socket that cannot be opened (port in use, no such address)
             raise CliError(str(exc)) from None
         if not args.quiet:
-            eprint(f"hexapilot serve: listening on {args.listen} ({args.format}, {args.mode}); "
-                   "Ctrl-C parks and exits")
-        result = run_session(computer, args.duration, None if args.quiet else _status_line(computer))
+            eprint(
+                f"hexapilot serve: listening on {args.listen} ({args.format}, {args.mode}); "
+                "Ctrl-C parks and exits"
+            )
+        result = run_session(
+            computer, args.duration, None if args.quiet else _status_line(computer)
+        )
         if not args.quiet:
             sys.stderr.write("\n")
         s = result.summary
-        eprint(f"hexapilot serve: {s['ticks']} ticks, {s['deadline_misses']} deadline misses, "
-               f"tick p99 {s['tick_us']['p99']} us, latency p99 {s['latency_us']['p99']} us; "
-               f"ended {result.state}" + (" (interrupted)" if result.interrupted else ""))
+        eprint(
+            f"hexapilot serve: {s['ticks']} ticks, {s['deadline_misses']} deadline misses, "
+            f"tick p99 {s['tick_us']['p99']} us, latency p99 {s['latency_us']['p99']} us; "
+            f"ended {result.state}" + (" (interrupted)" if result.interrupted else "")
+        )
         return 0 if result.parked and result.state == "settled" else 1
 
     if not args.out:

@@ -126,7 +126,9 @@ def make_computer(
     )
 
 
-def make_replay(platform, *, format: str = "fgnetfdm", controller=None, washout=None, actuator=None, **settings):
+def make_replay(
+    platform, *, format: str = "fgnetfdm", controller=None, washout=None, actuator=None, **settings
+):
     """The computer's tick stepped by hand (``_core.MotionReplay``), for replaying a session.
 
     Parameters
@@ -301,7 +303,11 @@ def replay_session(session, platform=None, controller=None, washout=None):
         for command in requests.get(k, ()):
             replay.request(command)
         while i < len(inputs) and int(inputs[i]["tick"]) == k:
-            replay.receive(session.datagram(i) if int(inputs[i]["size"]) <= 408 else b"\0" * int(inputs[i]["size"]))
+            replay.receive(
+                session.datagram(i)
+                if int(inputs[i]["size"]) <= 408
+                else b"\0" * int(inputs[i]["size"])
+            )
             i += 1
         out += replay.tick(missed)
         missed = bool(ticks[k]["missed"])

@@ -182,7 +182,9 @@ def fly_live(
     host, port = parse_address(to, "--live")
     manoeuvre = flight.DEFAULT_MANOEUVRE if manoeuvre is None else manoeuvre
     if aircraft not in flight.AIRCRAFT:
-        raise ValueError(f"unknown aircraft {aircraft!r}: expected one of {', '.join(flight.AIRCRAFT)}")
+        raise ValueError(
+            f"unknown aircraft {aircraft!r}: expected one of {', '.join(flight.AIRCRAFT)}"
+        )
     if manoeuvre not in flight.MANOEUVRES:
         raise ValueError(
             f"unknown manoeuvre {manoeuvre!r}: expected one of {', '.join(flight.MANOEUVRES)}"

@@ -238,9 +238,7 @@ def body_rates_to_euler_rates(rate_body, attitude) -> np.ndarray:
     p, q, r = w[..., 0], w[..., 1], w[..., 2]
     sf, cf = np.sin(a[..., 0]), np.cos(a[..., 0])
     tt, ct = np.tan(a[..., 1]), np.cos(a[..., 1])
-    return np.stack(
-        [p + (q * sf + r * cf) * tt, q * cf - r * sf, (q * sf + r * cf) / ct], axis=-1
-    )
+    return np.stack([p + (q * sf + r * cf) * tt, q * cf - r * sf, (q * sf + r * cf) / ct], axis=-1)
 
 
 def fgnetfdm_from_motion(force, rate, attitude=None) -> bytes:
