@@ -267,7 +267,10 @@ def test_a_killed_server_reads_back_up_to_its_last_second(session_dir):
     s = read_session(session_dir)
     assert not s.complete
     n = len(s.commands)
-    assert n >= (ran - 1.0) * 1000  # at most the last second lost
+    # At most the last second lost: the recorded ticks and the deadlines they skipped (a loaded
+    # machine makes a loop without SCHED_FIFO miss and skip ahead) cover the run but its last second.
+    covered = (len(s.ticks) + int(s.ticks["skipped"].sum())) / 1000.0
+    assert covered >= ran - 1.0, (covered, ran, n)
     np.testing.assert_array_equal(s.commands["seq"], np.arange(n))  # contiguous, no partial record
     assert len(s.ticks) >= n - 1000
     assert s.summary.get("ticks", 0) >= n - 1500  # session.json: rewritten every second

@@ -205,13 +205,13 @@ def fly_live(
             fdm.disable_output()  # no CSV logs; the directive below adds the one output wanted
             fdm.set_output_directive(str(directive))  # before run_ic, which opens the outputs
             fdm.set_dt(1.0 / model_rate)
-            trim = flight._set_up(fdm, jsbsim, aircraft, manoeuvre)
+            flight._set_up(fdm, jsbsim, aircraft, manoeuvre)
             fdm.enable_output()
-        law = flight._law(aircraft, manoeuvre, trim)
+        law = flight._law(fdm, aircraft, manoeuvre, 1.0 / model_rate)
         n = round(duration * model_rate)
         start = clock()
         for k in range(n):
-            law(fdm, k / model_rate)
+            law(k / model_rate)  # the commands for the step from t_k, as flight.fly_logged flies
             fdm.run()
             delay = start + (k + 1) / model_rate - clock()
             if delay > 0:
