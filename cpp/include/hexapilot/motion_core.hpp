@@ -15,7 +15,7 @@
 //      (the crank command out, the measured angles back, forward kinematics);
 //   6. the achieved state against the envelope's hard limits (a breach faults), the head motion;
 //   7. the command record.
-// No allocation in receive() or tick() (tests/cpp/test_alloc.cpp).
+// No allocation in receive() or tick() (tests/cpp/test_alloc_online.cpp).
 #pragma once
 
 #include <array>
