@@ -214,7 +214,7 @@ void MotionCore::reference(const SequencerOutput& so, Desired& ref, CommandRecor
 PlantStatus MotionCore::plant(const Desired& ref, const Envelope& env, CommandRecord& out) {
   if (stopped_) return PlantStatus::ok;  // held where the stopping fault left it
   if (!adapter_) {
-    PlantState next = state_;
+    AchievedState next = state_;
     const PlantStatus st = pipeline_->follow(ref, next);
     if (st == PlantStatus::ok) state_ = next;  // a diverged step leaves the last good state
     return st;

@@ -20,7 +20,7 @@ void MotionLoop::reset(const Vec6& u, const Vec6& u_dot) {
   v_ = u_dot;
   if (augmented_)
     adaptive_.reset(controller_.adaptation(), controller_.gains(), controller_.model().params());
-  sample_ = PlantState();
+  sample_ = AchievedState();
   sample_.u = u;
   sample_.u_dot = u_dot;
 }
@@ -142,7 +142,7 @@ bool MotionPipeline::cue(const Vec3& force, const Vec3& rate, Desired& reference
 
 void MotionPipeline::reset_plant(const Vec6& u, const Vec6& u_dot) { loop_.reset(u, u_dot); }
 
-PlantStatus MotionPipeline::follow(const Desired& reference, PlantState& state) {
+PlantStatus MotionPipeline::follow(const Desired& reference, AchievedState& state) {
   const RunStatus st = loop_.step(reference);
   switch (st) {
     case RunStatus::ok:
@@ -160,8 +160,8 @@ PlantStatus MotionPipeline::follow(const Desired& reference, PlantState& state) 
   return PlantStatus::ok;
 }
 
-void MotionPipeline::observe(const PlantState& state, const Vec3& aircraft_force, const Vec3& aircraft_rate,
-                             CommandRecord& out) {
+void MotionPipeline::observe(const AchievedState& state, const Vec3& aircraft_force,
+                             const Vec3& aircraft_rate, CommandRecord& out) {
   head_.evaluate(state.u, state.u_dot, state.u_ddot, out.platform_force, out.platform_rate);
   aircraft_.step(aircraft_force, aircraft_rate, out.perceived_aircraft_force, out.perceived_aircraft_rate);
   platform_.step(out.platform_force, out.platform_rate, out.perceived_platform_force,

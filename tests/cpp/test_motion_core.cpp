@@ -30,7 +30,7 @@ class StandIn : public TickPipeline {
     return true;
   }
   void reset_plant(const Vec6& u, const Vec6&) override { reset_at = u; }
-  PlantStatus follow(const Desired& ref, PlantState& s) override {
+  PlantStatus follow(const Desired& ref, AchievedState& s) override {
     if (diverge_at >= 0 && steps++ == diverge_at) return PlantStatus::diverged;
     s.u = ref.u;
     s.u_dot = ref.u_dot;
@@ -38,7 +38,7 @@ class StandIn : public TickPipeline {
     s.tau.setZero();
     return PlantStatus::ok;
   }
-  void observe(const PlantState&, const Vec3&, const Vec3&, CommandRecord&) override {}
+  void observe(const AchievedState&, const Vec3&, const Vec3&, CommandRecord&) override {}
   double gain = 0.01;
   int cueing_resets = 0;
   long diverge_at = -1, steps = 0;

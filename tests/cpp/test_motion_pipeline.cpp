@@ -55,7 +55,7 @@ TEST(MotionPipeline, TheLoopSteppedByTicksEqualsSimulateOnTheSameReference) {
   MotionPipeline pipe(p, ctrl, ClassicalWashout(WashoutParams(), p.params().home_pose, p.params().gravity, h),
                       h);
   pipe.reset_plant(p.params().home_pose, Vec6::Zero());
-  PlantState s;
+  AchievedState s;
   for (int k = 0; k < n - 1; ++k) {
     const Desired d{o.wo.u.row(k).transpose(), o.wo.u_dot.row(k).transpose(), o.wo.u_ddot.row(k).transpose()};
     ASSERT_EQ(pipe.follow(d, s), PlantStatus::ok) << k;
@@ -117,7 +117,7 @@ TEST(MotionPipeline, APlantStartedAwayFromHomeEqualsSimulateStartedThere) {
   MotionPipeline pipe(p, ctrl, ClassicalWashout(WashoutParams(), p.params().home_pose, p.params().gravity, h),
                       h);
   pipe.reset_plant(st.start_u, st.start_u_dot);
-  PlantState s;
+  AchievedState s;
   for (int k = 0; k < n - 1; ++k) {
     const Desired d{o.wo.u.row(k).transpose(), o.wo.u_dot.row(k).transpose(), o.wo.u_ddot.row(k).transpose()};
     ASSERT_EQ(pipe.follow(d, s), PlantStatus::ok) << k;

@@ -36,7 +36,7 @@ const char* host_format_name(HostFormat f);
 const char* upsampling_name(Upsampling u);
 
 // The plant's state after a tick.
-struct PlantState {
+struct AchievedState {
   Vec6 u = Vec6::Zero(), u_dot = Vec6::Zero(), u_ddot = Vec6::Zero();  // achieved pose and rates
   Vec6 tau = Vec6::Zero();                                             // crank torques [N m]
   Vec6 beta = Vec6::Zero();                                            // crank angles [rad]
@@ -60,10 +60,10 @@ class TickPipeline {
   virtual void reset_plant(const Vec6& u, const Vec6& u_dot) = 0;
   // The controller and the simulated mechanism over one tick toward the reference, torques
   // clipped at torque_limit (per crank) [N m].
-  virtual PlantStatus follow(const Desired& reference, PlantState& state) = 0;
+  virtual PlantStatus follow(const Desired& reference, AchievedState& state) = 0;
   // The motion at the pilot's head of an achieved state and its perception, with the
   // aircraft's (zero in DOF mode): the platform_* and perceived_* fields of `out`.
-  virtual void observe(const PlantState& state, const Vec3& aircraft_force, const Vec3& aircraft_rate,
+  virtual void observe(const AchievedState& state, const Vec3& aircraft_force, const Vec3& aircraft_rate,
                        CommandRecord& out) = 0;
 };
 
@@ -188,7 +188,7 @@ class MotionCore {
   FaultCause pending_fault_ = FaultCause::none;
   EnvelopeVerdict pending_breach_;
   Desired last_ref_;
-  PlantState state_;
+  AchievedState state_;
   Vec6 last_pose_ = Vec6::Zero();
   bool stopped_ = false;  // a stopping fault holds the plant
   long limited_since_ = -1;

@@ -40,7 +40,7 @@ class MotionLoop {
   void reset(const Vec6& u, const Vec6& u_dot);
   RunStatus step(const Desired& reference);
   // The state at the last step's t_k: pose, rate, the acceleration under tau, torque, cranks.
-  const PlantState& sample() const { return sample_; }
+  const AchievedState& sample() const { return sample_; }
 
  private:
   RunStatus plant_model(const Vec6& u, const Vec6& u_dot);
@@ -57,7 +57,7 @@ class MotionLoop {
   Configuration cfg_, cfg_model_;
   ReducedDynamics dyn_, dyn_model_;
   Vec6 u_ = Vec6::Zero(), v_ = Vec6::Zero();
-  PlantState sample_;
+  AchievedState sample_;
 };
 
 class MotionPipeline final : public TickPipeline {
@@ -71,8 +71,8 @@ class MotionPipeline final : public TickPipeline {
   void reset_cueing() override;
   bool cue(const Vec3& force, const Vec3& rate, Desired& reference) override;
   void reset_plant(const Vec6& u, const Vec6& u_dot) override;
-  PlantStatus follow(const Desired& reference, PlantState& state) override;
-  void observe(const PlantState& state, const Vec3& aircraft_force, const Vec3& aircraft_rate,
+  PlantStatus follow(const Desired& reference, AchievedState& state) override;
+  void observe(const AchievedState& state, const Vec3& aircraft_force, const Vec3& aircraft_rate,
                CommandRecord& out) override;
 
   const Washout& washout() const { return *washout_; }
