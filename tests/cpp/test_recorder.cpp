@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -74,8 +75,9 @@ std::string read(const std::string& path) {
 }
 
 TEST(SessionRecorder, WritesTheStreamsAndTheSummary) {
-  char tmpl[] = "/tmp/hexapilot_recorder_XXXXXX";
-  const std::string dir = mkdtemp(tmpl);
+  // A fresh folder in the system's temporary directory (TMPDIR, else the platform's).
+  std::string pattern = (std::filesystem::temp_directory_path() / "hexapilot_recorder_XXXXXX").string();
+  const std::string dir = mkdtemp(pattern.data());
   MotionCounters counters;
   SessionInfo info;
   info.format = "fgnetfdm";
