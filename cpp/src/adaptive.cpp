@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "loop_kernel.hpp"
+
 namespace hexapilot {
 
 namespace {
@@ -73,10 +75,17 @@ void set_payload_parameters(Params& p, const Vec10& th) {
 }
 
 Mat6x10 payload_regressor(const Configuration& config, const Vec6& u_dot, const Vec6& a, double gravity) {
-  Vec3 omega, alpha0;
-  platform_angular(config, u_dot, omega, alpha0);
-  const Mat3& R = config.R_p;
-  const Mat3& E = config.E;
+  return payload_regressor(config.R_p, config.E, u_dot, a, gravity);
+}
+
+Mat6x10 payload_regressor(const Mat3& R, const Mat3& E, const Vec6& u_dot, const Vec6& a, double gravity) {
+  double Ea[3][3], ud[6];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) Ea[i][j] = E(i, j);
+  for (int i = 0; i < 6; ++i) ud[i] = u_dot[i];
+  V3T<double> w, al;
+  angular_terms(Ea, ud, w, al);  // Eq. A5 (loop_kernel.hpp)
+  const Vec3 omega(w.x, w.y, w.z), alpha0(al.x, al.y, al.z);
   // Inertial: the body origin's acceleration with gravity, and the angular acceleration.
   const Vec3 a_o(a[0], a[1], a[2] + gravity);
   const Vec3 alpha = E * a.tail<3>() + alpha0;
@@ -370,9 +379,10 @@ Vec6 AdaptiveState::fuzzy(const Vec6& e, const Vec6& e_dot, bool record) {
   return f;
 }
 
-Vec6 AdaptiveState::force(const ReducedDynamics& dyn, const Configuration& config, const Vec6& u_dot,
-                          const Vec6& e, const Vec6& e_dot, const Vec6& u_ddot_d, bool record) {
-  Vec6 a = commanded_acceleration(*gains_, e, e_dot, u_ddot_d);
+Vec6 AdaptiveState::force(const Mat6& Mbar, const Vec6& hbar, const Mat3& R_p, const Mat3& E,
+                          const Vec6& u_dot, const Vec6& e, const Vec6& e_dot, const Vec6& a_outer,
+                          bool record) {
+  Vec6 a = a_outer;
   switch (ad_->kind) {
     case Augmentation::none:
       break;
@@ -391,12 +401,12 @@ Vec6 AdaptiveState::force(const ReducedDynamics& dyn, const Configuration& confi
     }
     case Augmentation::adaptive: {
       // Bbar tau = Y theta_hat + legs' part = Mbar a + hbar + Y (theta_hat - theta_model).
-      const Mat6x10 Y = payload_regressor(config, u_dot, a, gravity_);
+      const Mat6x10 Y = payload_regressor(R_p, E, u_dot, a, gravity_);
       if (record) theta_step_ = rates_.cwiseProduct(Y.transpose() * (e_dot + lambda_.cwiseProduct(e)));
-      return dyn.Mbar * a + dyn.hbar + Y * (theta_hat_ - theta0_);
+      return Mbar * a + hbar + Y * (theta_hat_ - theta0_);
     }
   }
-  return dyn.Mbar * a + dyn.hbar;
+  return Mbar * a + hbar;
 }
 
 void AdaptiveState::project_theta() {

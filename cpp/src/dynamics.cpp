@@ -6,18 +6,57 @@
 #include <cmath>
 #include <cstdio>
 
-#include "kernels.hpp"
+#include "loop_kernel.hpp"
 
 namespace hexapilot {
 
-// Inertial angular velocity of the platform and its velocity-product derivative (E_dot a_dot),
-// with E's columns e_y, Ry e_x, Ry Rx e_z (Eq. A5).
-void platform_angular(const Configuration& config, const Vec6& u_dot, Vec3& omega, Vec3& alpha0) {
-  const Vec3 e0 = config.E.col(0), e1 = config.E.col(1), e2 = config.E.col(2);
-  const double td = u_dot[3], fd = u_dot[4], pd = u_dot[5];
-  omega = td * e0 + fd * e1 + pd * e2;
-  alpha0 = fd * (td * e0).cross(e1) + pd * (td * e0 + fd * e1).cross(e2);
+namespace {
+
+// Eigen's fixed-size types <-> the kernel's arrays.
+using V3 = V3T<double>;
+inline V3 v3(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+inline Vec3 vec3(const V3& v) { return Vec3(v.x, v.y, v.z); }
+inline void to_array(const Mat3& M, double (&A)[3][3]) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) A[i][j] = M(i, j);
 }
+
+}  // namespace
+
+void platform_angular(const Configuration& config, const Vec6& u_dot, Vec3& omega, Vec3& alpha0) {
+  double E[3][3], ud[6];
+  to_array(config.E, E);
+  for (int i = 0; i < 6; ++i) ud[i] = u_dot[i];
+  V3 w, al;
+  angular_terms(E, ud, w, al);  // Eq. A5 (loop_kernel.hpp)
+  omega = vec3(w), alpha0 = vec3(al);
+}
+
+namespace detail {
+
+Mechanism mechanism_of(const Platform& platform) {
+  const Params& p = platform.params();
+  Mechanism m{};
+  m.l = p.crank_length, m.lr = p.rod_length, m.rc = p.rod_com, m.m_r = p.rod_mass, m.g = p.gravity;
+  m.I0 = p.rod_inertia[0], m.I1 = p.rod_inertia[1], m.I2 = p.rod_inertia[2];
+  m.Mc = p.crank_inertia[1] + p.crank_mass * p.crank_com * p.crank_com;  // the crank about its axis
+  m.hc = p.crank_mass * p.gravity * p.crank_com;
+  for (int n = 0; n < kLegs; ++n) {
+    m.ca[n] = platform.radial(n).x(), m.sa[n] = platform.radial(n).y();
+    for (int i = 0; i < 3; ++i) m.p[n][i] = p.platform_joints[n][i], m.b[n][i] = p.base_joints[n][i];
+  }
+  m.m_p = p.platform_mass;
+  for (int i = 0; i < 3; ++i) {
+    m.com[i] = p.platform_com[i];
+    for (int j = 0; j < 3; ++j) m.I_b[i][j] = p.platform_inertia(i, j);
+  }
+  m.com_zero = p.platform_com.isZero(0.0);
+  m.condition_limit = p.condition_limit;
+  m.radius = platform.radius();
+  return m;
+}
+
+}  // namespace detail
 
 namespace {
 
@@ -132,115 +171,47 @@ Vec3 constraint_bias(const Configuration& config, int n, const Vec6& u_dot, cons
 
 namespace {
 
-// The per-leg kernel of the reduction (kernels.hpp) works on plain doubles, one leg per
-// iteration of a loop over arrays indexed by the leg (structure of arrays): the compiler keeps
-// every quantity in registers and runs the six legs in SIMD lanes.
-using V3 = V3T<double>;
-inline V3 v3(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
-
-// SIMD lanes of the loop over the legs. With AVX-512 the six legs are padded to eight (copies of
-// legs 0 and 1 in the last two lanes) and the loop runs at 512 bits: one pass for all the legs.
-#if defined(__AVX512F__) && defined(__GNUC__) && !defined(__clang__)
-constexpr int kLanes = 8;
-#define HEXAPILOT_LEG_SIMD __attribute__((noinline, target("prefer-vector-width=512")))
-#else
-constexpr int kLanes = kLegs;
-#define HEXAPILOT_LEG_SIMD
-#endif
-
-// The legs' configuration and results, one array entry per leg (lane); kernels.hpp's
-// leg_kernel (Eqs. 18-24) fills entry n.
-using LegArrays = LegArraysT<double, kLanes>;
-
-// The kernel over all the lanes (vectorised by the compiler).
-HEXAPILOT_LEG_SIMD void all_legs(const LegConstants& k, const V3& r_dot, const V3& omega, const V3& alpha0,
-                                 LegArrays& a) {
-  for (int n = 0; n < kLanes; ++n) leg_kernel(k, r_dot, omega, alpha0, a, n);
+// The platform's block at a configuration (loop_kernel.hpp's platform_terms), as arrays.
+void platform_arrays(const detail::Mechanism& m, const Configuration& config, const Vec6& u_dot,
+                     double (&E)[3][3], V3& omega, V3& alpha0, double (&M_p)[6][6], double (&h_p)[6]) {
+  double R[3][3], ud[6];
+  to_array(config.R_p, R);
+  to_array(config.E, E);
+  for (int i = 0; i < 6; ++i) ud[i] = u_dot[i];
+  angular_terms(E, ud, omega, alpha0);
+  platform_terms(m, R, E, omega, alpha0, M_p, h_p);
 }
 
-// Sum over the six legs (the padding lanes are left out).
-inline double leg_sum(const double (&x)[kLanes]) {
-  double s = x[0];
-  for (int n = 1; n < kLegs; ++n) s += x[n];
-  return s;
-}
-
-// The platform's block (Eqs. A3, A5-A6) from its angular velocity omega and velocity-product angular
-// acceleration alpha0: COM c = R_p c_p, J_v = [I, -[c]x E], J_w = [0, E], and
-//   M_p = m J_v^T J_v + J_w^T I J_w,  h_p = J_v^T m (a_0 + g e_z) + J_w^T (I alpha_0 + w x I w),
-// the rotational terms in the body frame (I_b = platform_inertia, E_b = R_p^T E):
-//   J_w^T I J_w = E_b^T I_b E_b,  J_w^T (I alpha_0 + w x I w) = E_b^T (I_b alpha_b + w_b x I_b w_b).
-void platform_terms(const Params& p, const Configuration& config, const V3& omega, const V3& alpha0,
-                    Mat6& M_p, Vec6& h_p) {
-  const double m = p.platform_mass;
-  const Mat3& R_p = config.R_p;
-  const Mat3& I_b = p.platform_inertia;
-  const V3 bx{R_p(0, 0), R_p(1, 0), R_p(2, 0)}, by{R_p(0, 1), R_p(1, 1), R_p(2, 1)},
-      bz{R_p(0, 2), R_p(1, 2), R_p(2, 2)};  // body axes
-  auto to_body = [&](const V3& v) { return V3{dot(bx, v), dot(by, v), dot(bz, v)}; };
-  auto inertia = [&](const V3& v) {
-    return V3{I_b(0, 0) * v.x + I_b(0, 1) * v.y + I_b(0, 2) * v.z,
-              I_b(1, 0) * v.x + I_b(1, 1) * v.y + I_b(1, 2) * v.z,
-              I_b(2, 0) * v.x + I_b(2, 1) * v.y + I_b(2, 2) * v.z};
-  };
-  V3 e[3], eb[3], ieb[3];  // columns of E, E_b and I_b E_b
-  for (int j = 0; j < 3; ++j) {
-    e[j] = V3{config.E(0, j), config.E(1, j), config.E(2, j)};
-    eb[j] = to_body(e[j]);
-    ieb[j] = inertia(eb[j]);
-  }
-  const V3 w_b = to_body(omega), alpha_b = to_body(alpha0);
-  const V3 t_b = inertia(alpha_b) + cross(w_b, inertia(w_b));
-  M_p.setZero();
-  for (int i = 0; i < 3; ++i) {
-    M_p(i, i) = m;
-    for (int j = 0; j < 3; ++j) M_p(3 + i, 3 + j) = dot(eb[i], ieb[j]);
-  }
-  h_p << 0.0, 0.0, m * p.gravity, dot(eb[0], t_b), dot(eb[1], t_b), dot(eb[2], t_b);
-  if (p.platform_com.isZero(0.0)) return;  // the default: no translational coupling
-  // COM off the body origin: J_v's angular columns E_j x c, and a_0 = alpha0 x c + w x (w x c).
-  const V3 c = p.platform_com.x() * bx + p.platform_com.y() * by + p.platform_com.z() * bz;
-  V3 jv[3];
-  for (int j = 0; j < 3; ++j) jv[j] = cross(e[j], c);
-  const V3 a0 = cross(alpha0, c) + cross(omega, cross(omega, c));
-  const V3 f{m * a0.x, m * a0.y, m * (a0.z + p.gravity)};
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) M_p(3 + i, 3 + j) += m * dot(jv[i], jv[j]);
-    M_p(0, 3 + i) = M_p(3 + i, 0) = m * jv[i].x;
-    M_p(1, 3 + i) = M_p(3 + i, 1) = m * jv[i].y;
-    M_p(2, 3 + i) = M_p(3 + i, 2) = m * jv[i].z;
-    h_p[3 + i] += dot(jv[i], f);
-  }
-  h_p.head<3>() = Vec3(f.x, f.y, f.z);
+void to_matrix(const double (&A)[6][6], Mat6& M) {
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) M(i, j) = A[i][j];
 }
 
 }  // namespace
 
 void platform_block(const Platform& platform, const Configuration& config, const Vec6& u_dot, Mat6& M_p,
                     Vec6& h_p) {
-  Vec3 omega, alpha0;
-  platform_angular(config, u_dot, omega, alpha0);
-  platform_terms(platform.params(), config, v3(omega), v3(alpha0), M_p, h_p);
+  double E[3][3], M[6][6], h[6];
+  V3 omega, alpha0;
+  platform_arrays(detail::mechanism_of(platform), config, u_dot, E, omega, alpha0, M, h);
+  to_matrix(M, M_p);
+  for (int i = 0; i < 6; ++i) h_p[i] = h[i];
 }
 
 bool reduced_dynamics(const Platform& platform, const Configuration& config, const Vec6& u_dot,
                       ReducedDynamics& out) {
-  const Params& p = platform.params();
-  Vec3 omega, alpha0;
-  platform_angular(config, u_dot, omega, alpha0);
-  platform_terms(p, config, v3(omega), v3(alpha0), out.M_p, out.h_p);
-  // Legs act on the platform through their joints P_n. With R = C^-1 (C = -A_vn), J_n =
-  // R A_un and A_un = [I, -[P]x E], each leg adds A_un^T G A_un with G = R^T M_n R (its inertia
-  // seen at the joint) and A_un^T f with f = R^T (h_n + M_n c_n) (its force there). Sum the
-  // parts before multiplying by E once:
-  //   Mbar += [[S1, -S2 E], [., -E^T S3 E]],  S1 = sum G, S2 = sum G [P]x, S3 = sum [P]x G [P]x,
-  //   hbar += [sum f; E^T sum P x f],  Bbar column n = [g0; E^T (P x g0)], g0 = R's beta row.
-  LegArrays a;
-  for (int lane = 0; lane < kLanes; ++lane) {
+  // The loop's own route (loop_kernel.hpp: platform_terms, the legs, assemble) from the
+  // configuration's legs, keeping each leg's results.
+  const detail::Mechanism m = detail::mechanism_of(platform);
+  double E[3][3], M_p[6][6], h_p[6];
+  V3 omega, alpha0;
+  platform_arrays(m, config, u_dot, E, omega, alpha0, M_p, h_p);
+  LegArraysT<double, kLegLanes> a;
+  for (int lane = 0; lane < kLegLanes; ++lane) {
     const int n = lane % kLegs;
     const LegState& leg = config.legs[n];
-    a.ca[lane] = platform.radial(n).x();
-    a.sa[lane] = platform.radial(n).y();
+    a.ca[lane] = m.ca[n];
+    a.sa[lane] = m.sa[n];
     a.cb[lane] = leg.cb;
     a.sb[lane] = leg.sb;
     a.cg[lane] = leg.cg;
@@ -251,13 +222,12 @@ bool reduced_dynamics(const Platform& platform, const Configuration& config, con
     a.Py[lane] = leg.P_rel.y();
     a.Pz[lane] = leg.P_rel.z();
   }
-  const LegConstants k = leg_constants(p);
-  const V3 r_dot{u_dot[0], u_dot[1], u_dot[2]}, w = v3(omega), al = v3(alpha0);
-  all_legs(k, r_dot, w, al, a);
+  run_legs(leg_constants(m), V3{u_dot[0], u_dot[1], u_dot[2]}, omega, alpha0, a);
 
-  // Per-leg results, the worst A_vn, and the sums over the legs.
+  // Per-leg results and the worst A_vn; the check is the loop's (cond^2 against limit^2).
   out.leg_condition = 0.0;
   out.worst_leg = 0;
+  const double limit2 = condition_bound2(m);
   bool ok = true;
   for (int n = 0; n < kLegs; ++n) {
     LegDynamics& L = out.legs[n];
@@ -271,42 +241,14 @@ bool reduced_dynamics(const Platform& platform, const Configuration& config, con
       out.leg_condition = L.condition;
       out.worst_leg = n;
     }
-    if (!(L.condition <= p.condition_limit)) ok = false;
+    if (!(a.cond2[n] <= limit2)) ok = false;
   }
-  // Symmetric 3x3 from its upper triangle (xx xy xz yy yz zz) summed over the legs.
-  auto sym_sum = [](const double(&x)[6][kLanes]) {
-    const double xx = leg_sum(x[0]), xy = leg_sum(x[1]), xz = leg_sum(x[2]);
-    const double yy = leg_sum(x[3]), yz = leg_sum(x[4]), zz = leg_sum(x[5]);
-    Mat3 S;
-    S << xx, xy, xz, xy, yy, yz, xz, yz, zz;
-    return S;
-  };
-  const Mat3 S1 = sym_sum(a.G), S3 = sym_sum(a.ZGZ);
-  Mat3 S2;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) S2(i, j) = leg_sum(a.GZ[3 * i + j]);
-  const Vec3 F(leg_sum(a.f[0]), leg_sum(a.f[1]), leg_sum(a.f[2]));
-  const Vec3 Tq(leg_sum(a.Pf[0]), leg_sum(a.Pf[1]), leg_sum(a.Pf[2]));
-
-  const Mat3& E = config.E;
-  const Mat3 S2E = -S2 * E;
-  const Mat3 S3E = S3 * E;
-  out.Mbar = out.M_p;
-  out.Mbar.topLeftCorner<3, 3>() += S1;
-  out.Mbar.topRightCorner<3, 3>() += S2E;
-  out.Mbar.bottomLeftCorner<3, 3>() += S2E.transpose();
-  for (int i = 0; i < 3; ++i)
-    for (int j = i; j < 3; ++j) {
-      out.Mbar(3 + i, 3 + j) -= E.col(i).dot(S3E.col(j));
-      out.Mbar(3 + j, 3 + i) = out.Mbar(3 + i, 3 + j);
-    }
-  out.hbar = out.h_p;
-  out.hbar.head<3>() += F;
-  out.hbar.tail<3>() += E.transpose() * Tq;
-  for (int n = 0; n < kLegs; ++n) {
-    out.Bbar.col(n).head<3>() = Vec3(a.g0[0][n], a.g0[1][n], a.g0[2][n]);
-    out.Bbar.col(n).tail<3>() = E.transpose() * Vec3(a.Pg0[0][n], a.Pg0[1][n], a.Pg0[2][n]);
-  }
+  double Mbar[6][6], hbar[6], Bbar[6][6];
+  assemble(a, E, M_p, h_p, Mbar, hbar, Bbar);
+  to_matrix(M_p, out.M_p);
+  to_matrix(Mbar, out.Mbar);
+  to_matrix(Bbar, out.Bbar);
+  for (int i = 0; i < 6; ++i) out.h_p[i] = h_p[i], out.hbar[i] = hbar[i];
   return ok;
 }
 

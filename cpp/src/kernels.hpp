@@ -1,7 +1,8 @@
 // The formulas of the hot path written once, on a scalar type T: `double` for the scalar loop
-// (dynamics.cpp, kinematics.cpp) and a SIMD pack of W doubles, one closed loop per lane, for the
-// batch lanes (lanes_impl.cpp, compiled once per instruction set). Branches are selects, so the
-// same text runs on both.
+// (dynamics.cpp, kinematics.cpp, loop.cpp) and a SIMD pack of W doubles, one closed loop per
+// lane, for the batch lanes (lanes_impl.cpp, compiled once per instruction set). Branches are
+// selects, so the same text runs on both. This header holds the per-leg physics; the closed
+// loop built on it (platform block, assembly, laws, solves, RK4) is loop_kernel.hpp.
 //
 // Internal header (not installed). Everything is in an unnamed namespace: each translation unit
 // gets its own copy, compiled for its own instruction set, so that no out-of-line copy of an
@@ -14,6 +15,8 @@ namespace hexapilot {
 namespace {
 
 // --- Scalar-type helpers ---------------------------------------------------------------------
+// A mask is what a comparison of two T gives: bool for double, a vector of longs (-1 true, 0
+// false) for a pack. `lanes_of<T>` runs share one T: 1 for double, W for a pack.
 
 // x broadcast to T (T{} is 0 or the zero pack).
 template <class T>
@@ -26,12 +29,29 @@ inline T select(const M& m, const T& a, const T& b) {
   return m ? a : b;
 }
 inline double root(double x) { return std::sqrt(x); }
+inline double fabs_(double x) { return std::fabs(x); }
+
+template <class T>
+constexpr int lanes_of = 1;
+template <class T>
+using MaskOf = decltype(T{} < T{});
+
+// The masks' logic (`~` would be wrong on bool) and one lane of a value or a mask.
+inline bool lnot(bool m) { return !m; }
+inline bool any(bool m) { return m; }
+inline bool all(bool m) { return m; }
+inline double lane(double x, int) { return x; }
+inline bool lane(bool m, int) { return m; }
+inline void set_lane(double& x, int, double v) { x = v; }
+inline void set_lane(bool& m, int, bool v) { m = v; }
 
 #ifdef HEXAPILOT_LANE_WIDTH
 // The lane pack: W doubles in one vector register (GCC/Clang vector extension).
 constexpr int kW = HEXAPILOT_LANE_WIDTH;
 typedef double Pack __attribute__((vector_size(8 * HEXAPILOT_LANE_WIDTH)));
 typedef long Mask __attribute__((vector_size(8 * HEXAPILOT_LANE_WIDTH)));  // -1 true, 0 false
+template <>
+constexpr int lanes_of<Pack> = kW;
 // Square root lane by lane (vectorised; the TU is built with -fno-math-errno).
 inline Pack root(Pack x) {
   Pack r;
@@ -39,7 +59,29 @@ inline Pack root(Pack x) {
   for (int i = 0; i < kW; ++i) r[i] = __builtin_sqrt(x[i]);
   return r;
 }
+inline Pack fabs_(const Pack& x) { return select(x < 0.0, -x, x); }
+inline Mask lnot(const Mask& m) { return ~m; }
+inline bool any(const Mask& m) {
+  bool r = false;
+  for (int i = 0; i < kW; ++i) r |= m[i] != 0;
+  return r;
+}
+inline bool all(const Mask& m) {
+  bool r = true;
+  for (int i = 0; i < kW; ++i) r &= m[i] != 0;
+  return r;
+}
+inline double lane(const Pack& x, int i) { return x[i]; }
+inline bool lane(const Mask& m, int i) { return m[i] != 0; }
+inline void set_lane(Pack& x, int i, double v) { x[i] = v; }
+inline void set_lane(Mask& m, int i, bool v) { m[i] = v ? -1 : 0; }
 #endif
+
+// False for inf and NaN, lane by lane.
+template <class T>
+inline MaskOf<T> finite(const T& x) {
+  return fabs_(x) <= 1.79769313486231570815e308;
+}
 
 // --- 3-vectors -------------------------------------------------------------------------------
 
@@ -97,6 +139,16 @@ inline void sin_cos_series(const T& x, T& s, T& c) {
                                                                x2 * (1.0 / 479001600 +
                                                                      x2 * (-1.0 / 87178291200 +
                                                                            x2 * (1.0 / 20922789888000))))))));
+}
+
+// sin(x), cos(x): the series where |x| <= pi/4 (platform angles in practice), libm elsewhere.
+template <class T>
+inline void sin_cos(const T& x, T& s, T& c) {
+  sin_cos_series(x, s, c);
+  const MaskOf<T> far = fabs_(x) > kSeriesRange;
+  if (!any(far)) return;
+  for (int i = 0; i < lanes_of<T>; ++i)
+    if (lane(far, i)) set_lane(s, i, std::sin(lane(x, i))), set_lane(c, i, std::cos(lane(x, i)));
 }
 
 // R_p = Ry(theta) Rx(phi) Rz(psi) (Eq. 1), row-major, and the columns of E (omega = E angle rates)
@@ -178,19 +230,6 @@ struct LegConstants {
   double I0, I1, I2;  // rod principal inertia about its COM (rod frame)
   double Mc, hc;      // crank inertia about its axis, crank_mass * g * crank_com
 };
-template <class P>  // P = Params (kept generic so that this header needs no Eigen)
-inline LegConstants leg_constants(const P& p) {
-  return {p.crank_length,
-          p.rod_length,
-          p.rod_com,
-          p.rod_mass,
-          p.gravity,
-          p.rod_inertia[0],
-          p.rod_inertia[1],
-          p.rod_inertia[2],
-          p.crank_inertia[1] + p.crank_mass * p.crank_com * p.crank_com,
-          p.crank_mass * p.gravity * p.crank_com};
-}
 
 // The legs' configuration (from inverse kinematics) and results, one array entry per leg
 // (structure of arrays; N >= 6 entries, the scalar path pads to its SIMD width).

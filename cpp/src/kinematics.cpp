@@ -23,17 +23,6 @@ void leg_axes(const Vec3& e_r, const Vec3& a_y, double crank_length, LegState& l
   leg.y_r = -leg.sg * x_n + leg.cg * a_y;  // R_n Rz(gamma) e_y
 }
 
-// sin(x) and cos(x): kernels.hpp's series for |x| <= pi/4 (platform angles in practice),
-// otherwise libm.
-inline void sin_cos(double x, double& s, double& c) {
-  if (std::fabs(x) <= kSeriesRange) {
-    sin_cos_series(x, s, c);
-  } else {
-    s = std::sin(x);
-    c = std::cos(x);
-  }
-}
-
 }  // namespace
 
 std::string WorkspaceFailure::message() const {
@@ -53,7 +42,7 @@ void platform_rotation(const Vec6& u, Mat3& R_p, Mat3& E) {
   sin_cos(u[3], st, ct);
   sin_cos(u[4], sf, cf);
   sin_cos(u[5], sp, cp);
-  rotation_from_sin_cos(st, ct, sf, cf, sp, cp, R, Ec);  // Eq. 1 (kernels.hpp)
+  rotation_from_sin_cos(st, ct, sf, cf, sp, cp, R, Ec);  // Eq. 1 (kernels.hpp, as sin_cos)
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) R_p(i, j) = R[i][j], E(i, j) = Ec[i][j];
 }

@@ -1,6 +1,6 @@
-// The lane driver: queue, refill, pilot, the controller per lane, metrics; the step itself is
-// lanes_impl.cpp, picked at run time from the CPU's features. Built with the library's baseline
-// flags (no -mavx*), so it runs on every x86-64.
+// The lane driver: queue, refill, each lane's reference and pilot, metrics; the step itself is
+// lanes_impl.cpp (loop_kernel.hpp's step on packs), picked at run time from the CPU's features.
+// Built with the library's baseline flags (no -mavx*), so it runs on every x86-64.
 #include "hexapilot/lanes.hpp"
 
 #include <algorithm>
@@ -16,7 +16,7 @@
 
 namespace hexapilot {
 
-using namespace lanes_detail;
+using namespace detail;
 
 namespace {
 
@@ -39,46 +39,6 @@ StepFunction step_for(int w) {
   return step_w2;
 }
 
-Mechanism mechanism(const Platform& platform) {
-  const Params& p = platform.params();
-  Mechanism m{};
-  m.l = p.crank_length, m.lr = p.rod_length, m.rc = p.rod_com, m.m_r = p.rod_mass, m.g = p.gravity;
-  m.I0 = p.rod_inertia[0], m.I1 = p.rod_inertia[1], m.I2 = p.rod_inertia[2];
-  m.Mc = p.crank_inertia[1] + p.crank_mass * p.crank_com * p.crank_com;  // as kernels.hpp's leg_constants
-  m.hc = p.crank_mass * p.gravity * p.crank_com;
-  for (int n = 0; n < kLegs; ++n) {
-    m.ca[n] = platform.radial(n).x(), m.sa[n] = platform.radial(n).y();
-    for (int i = 0; i < 3; ++i) m.p[n][i] = p.platform_joints[n][i], m.b[n][i] = p.base_joints[n][i];
-  }
-  m.m_p = p.platform_mass;
-  for (int i = 0; i < 3; ++i) {
-    m.com[i] = p.platform_com[i];
-    for (int j = 0; j < 3; ++j) m.I_b[i][j] = p.platform_inertia(i, j);
-  }
-  m.com_zero = p.platform_com.isZero(0.0);
-  m.condition_limit = p.condition_limit;
-  m.radius = platform.radius();
-  return m;
-}
-
-// The desired motion at every time the runs sample it: t_k = k dt, and (hold = false) t_k + dt/2
-// and t_k + dt, computed as simulate computes them. Shared by all runs and threads.
-struct DesiredTable {
-  std::vector<Desired> at[3];
-  DesiredTable(const Trajectory& traj, const LoopSettings& s, int N) {
-    const double h = s.dt;
-    at[0].resize(N + 1);
-    for (int k = 0; k <= N; ++k) traj.evaluate(k * h, at[0][k]);
-    if (s.hold) return;
-    at[1].resize(N), at[2].resize(N);
-    for (int k = 0; k < N; ++k) {
-      const double t = k * h;
-      traj.evaluate(t + 0.5 * h, at[1][k]);
-      traj.evaluate(t + 1.0 * h, at[2][k]);
-    }
-  }
-};
-
 // Work sharing: rows are claimed one at a time from one counter. The first fill splits the rows
 // evenly between the threads; after that an idle lane claims the next row at the next step (a
 // step costs the same with idle lanes, so taking work greedily never slows a thread down).
@@ -97,13 +57,12 @@ struct Queue {
 // once, when its run ends.
 class alignas(64) Worker final : public LaneHost {
  public:
-  Worker(const Platform& plant, const std::vector<Controller>& ctrls, const LoopSettings& s,
-         const DesiredTable& table, const Mechanism& plant_m, const Mechanism& model_m, int width,
+  Worker(const Platform& plant, const std::vector<Controller>& ctrls, const Trajectory& traj,
+         const LoopSettings& s, const Mechanism& plant_m, const Mechanism& model_m, int width,
          std::vector<Metrics>& runs, Queue& queue)
-      : plant_(plant),
-        ctrls_(ctrls),
+      : ctrls_(ctrls),
+        traj_(traj),
         s_(s),
-        table_(table),
         plant_m_(plant_m),
         model_m_(model_m),
         W_(width),
@@ -111,17 +70,12 @@ class alignas(64) Worker final : public LaneHost {
         runs_(runs),
         queue_(queue) {
     N_ = step_count(s);
-    ls_.h = s.dt;
-    const Vec6 w = s.use_weights ? s.weights : cost_weights(plant);
-    for (int i = 0; i < 6; ++i) ls_.w[i] = w[i];
-    ls_.error_bound = s.error_bound;
-    ls_.hold = s.hold;
-    ls_.same = same_params(plant.params(), ctrls.empty() ? plant.params() : ctrls[0].model().params());
-    ls_.use_pilot = s.use_pilot;
-    ls_.saturate = s.saturate;
-    for (int i = 0; i < 6; ++i) ls_.torque_limit[i] = s.torque_limit[i];
+    ls_ = step_settings(s, plant, ctrls.empty() ? plant : ctrls[0].model());
     u0_ = s.use_start ? s.start_u : plant.params().home_pose;
     v0_ = s.use_start ? s.start_u_dot : Vec6::Zero();
+    // Size each lane's pilot delay line now (its reset at a run's first sample reuses it).
+    if (s.use_pilot)
+      for (PilotFilter& p : pilot_) p.reset(s.pilot, s.dt, Vec6::Zero(), Vec6::Zero());
   }
 
   void run() {
@@ -151,6 +105,17 @@ class alignas(64) Worker final : public LaneHost {
     }
   }
 
+  void pilot_sample(int lane, const double (&e)[6], const double (&e_dot)[6], double (&y)[6],
+                    double (&y_dot)[6]) override {
+    Vec6 es, eds;
+    for (int i = 0; i < 6; ++i) es[i] = e[i], eds[i] = e_dot[i];
+    if (k_[lane] == 0)
+      pilot_[lane].reset(s_.pilot, s_.dt, es, eds);
+    else
+      pilot_[lane].advance(es, eds);
+    for (int i = 0; i < 6; ++i) y[i] = pilot_[lane].seen()[i], y_dot[i] = pilot_[lane].seen_dot()[i];
+  }
+
   void pilot_stage(int lane, double c, const double (&e)[6], const double (&e_dot)[6], double (&y)[6],
                    double (&y_dot)[6]) override {
     Vec6 es, eds, ys, yds;
@@ -175,10 +140,8 @@ class alignas(64) Worker final : public LaneHost {
     row_[l] = row, k_[l] = 0, samples_[l] = 0;
     b_.active[l] = true;
     b_.cost[l] = 0.0;
-    const Gains& g = ctrls_[row].gains();
-    const bool nct = g.kind == ControllerKind::nct;  // CTC is NCT with unit exponents
-    b_.alpha1[l] = nct ? g.alpha1 : 1.0, b_.alpha2[l] = nct ? g.alpha2 : 1.0;
-    b_.delta1[l] = g.delta1, b_.delta2[l] = g.delta2;
+    const GainsData g = gains_data(ctrls_[row].gains());
+    b_.alpha1[l] = g.alpha1, b_.alpha2[l] = g.alpha2, b_.delta1[l] = g.delta1, b_.delta2[l] = g.delta2;
     for (int i = 0; i < 6; ++i) {
       b_.kv[i][l] = g.kv[i], b_.kp[i][l] = g.kp[i];
       b_.u[i][l] = u0_[i], b_.v[i][l] = v0_[i];
@@ -197,32 +160,21 @@ class alignas(64) Worker final : public LaneHost {
     }
   }
 
-  // The lanes' desired motion at their samples, and the pilot at the sample (as Loop::run).
+  // Each lane's reference over its step, evaluated where simulate evaluates it (nothing is
+  // stored per sample: the memory of a batch does not grow with its length).
   void prepare() {
     for (int l = 0; l < W_; ++l) {
       if (row_[l] < 0) continue;
       const int k = k_[l];
       b_.last[l] = k == N_;
-      const Desired* d[3] = {&table_.at[0][k], nullptr, nullptr};
-      if (!s_.hold && k < N_) d[1] = &table_.at[1][k], d[2] = &table_.at[2][k];
-      for (int w = 0; w < 3; ++w) {
-        if (!d[w]) continue;
+      const ReferenceSegment r = ReferenceSegment::of(traj_, k * s_.dt, s_.dt, !s_.hold && k < N_);
+      const Desired* d[3] = {&r.start, &r.middle, &r.end};
+      for (int w = 0; w < 3; ++w)
         for (int i = 0; i < 6; ++i) {
           b_.des[w][0][i][l] = d[w]->u[i];
           b_.des[w][1][i][l] = d[w]->u_dot[i];
           b_.des[w][2][i][l] = d[w]->u_ddot[i];
         }
-      }
-      if (!s_.use_pilot) continue;
-      Vec6 e, e_dot;
-      for (int i = 0; i < 6; ++i) e[i] = d[0]->u[i] - b_.u[i][l], e_dot[i] = d[0]->u_dot[i] - b_.v[i][l];
-      if (!(e.allFinite() && e_dot.allFinite())) continue;  // the step ends this run (diverged)
-      if (k == 0)
-        pilot_[l].reset(s_.pilot, s_.dt, e, e_dot);
-      else
-        pilot_[l].advance(e, e_dot);
-      for (int i = 0; i < 6; ++i)
-        b_.e_seen[i][l] = pilot_[l].seen()[i], b_.e_dot_seen[i][l] = pilot_[l].seen_dot()[i];
     }
   }
 
@@ -250,17 +202,16 @@ class alignas(64) Worker final : public LaneHost {
     park(l);
   }
 
-  const Platform& plant_;
   const std::vector<Controller>& ctrls_;
+  const Trajectory& traj_;
   const LoopSettings& s_;
-  const DesiredTable& table_;
   const Mechanism &plant_m_, &model_m_;
   const int W_;
   const StepFunction step_;
   std::vector<Metrics>& runs_;
   Queue& queue_;
   int N_ = 0;
-  LaneSettings ls_{};
+  StepSettings ls_{};
   Vec6 u0_, v0_;
   LaneBlock b_{};
   int row_[kMaxWidth], k_[kMaxWidth], samples_[kMaxWidth];
@@ -308,9 +259,7 @@ void simulate_lanes(const Platform& plant, const std::vector<Controller>& contro
   for (const Controller& c : controllers)
     if (!same_params(c.model().params(), controllers[0].model().params()))
       throw std::invalid_argument("simulate_lanes: all controllers must share one model");
-  const int N = step_count(settings);
-  const DesiredTable table(trajectory, settings, N);
-  const Mechanism plant_m = mechanism(plant), model_m = mechanism(controllers[0].model());
+  const Mechanism plant_m = mechanism_of(plant), model_m = mechanism_of(controllers[0].model());
   if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   threads = std::max(1, std::min(threads, n_rows));
   Queue queue;
@@ -320,8 +269,8 @@ void simulate_lanes(const Platform& plant, const std::vector<Controller>& contro
   std::mutex error_mutex;
   auto work = [&] {
     try {
-      auto w =
-          std::make_unique<Worker>(plant, controllers, settings, table, plant_m, model_m, width, runs, queue);
+      auto w = std::make_unique<Worker>(plant, controllers, trajectory, settings, plant_m, model_m, width,
+                                        runs, queue);
       w->run();
     } catch (...) {
       std::lock_guard<std::mutex> lock(error_mutex);

@@ -4,29 +4,22 @@
 // instantiate: nothing compiled for AVX-512 can leak into a caller on another CPU.
 #pragma once
 
+#include "loop_data.hpp"
+
 namespace hexapilot {
-namespace lanes_detail {
+namespace detail {
 
 constexpr int kMaxWidth = 8;
 
-// One platform's constants, as the lane step needs them.
-struct Mechanism {
-  double l, lr, rc, m_r, g, I0, I1, I2, Mc, hc;  // crank, rod (kernels.hpp's LegConstants)
-  double ca[6], sa[6];                           // cos, sin alpha_n
-  double p[6][3], b[6][3];                       // platform joints (body frame), base joints [m]
-  double m_p, I_b[3][3], com[3];                 // platform mass, inertia, COM (body frame)
-  bool com_zero;
-  double condition_limit;
-  double radius;  // platform radius r: Bbar's angle rows are scaled by 1/r (task_scaling)
-};
-
-// Status codes: the values of RunStatus.
-enum : int { kOk = 0, kDiverged = 1, kErrorBound = 2, kWorkspace = 3, kSingular = 4 };
-
-// The pilot between samples, per lane (the driver's PilotFilter, shared with simulate).
+// What the lane step needs of the driver, lane by lane: the pilot (each lane's PilotFilter, the
+// object simulate uses), at the sample and between samples.
 class LaneHost {
  public:
-  // What lane `lane`'s controller sees at t + c h given the real error there (PilotFilter::at_stage).
+  // What lane `lane`'s controller sees at its sample given the real error there: the pilot
+  // restarted (the run's first sample) or advanced (PilotFilter::reset / advance).
+  virtual void pilot_sample(int lane, const double (&e)[6], const double (&e_dot)[6], double (&y)[6],
+                            double (&y_dot)[6]) = 0;
+  // What it sees at t + c h given the real error there (PilotFilter::at_stage).
   virtual void pilot_stage(int lane, double c, const double (&e)[6], const double (&e_dot)[6], double (&y)[6],
                            double (&y_dot)[6]) = 0;
 
@@ -42,9 +35,7 @@ struct LaneBlock {
   double u[6][kMaxWidth], v[6][kMaxWidth];  // pose and rates at the sample
   // Desired motion at the sample (0), t + h/2 (1) and t + h (2): u_d, u_d_dot, u_d_ddot.
   double des[3][3][6][kMaxWidth];
-  // What the controller sees at the sample (the pilot's output, or the real error without it).
-  double e_seen[6][kMaxWidth], e_dot_seen[6][kMaxWidth];
-  // Each lane's gains (Gains; CTC as NCT with alpha1 = alpha2 = 1).
+  // Each lane's gains (GainsData).
   double kv[6][kMaxWidth], kp[6][kMaxWidth], alpha1[kMaxWidth], alpha2[kMaxWidth], delta1[kMaxWidth],
       delta2[kMaxWidth];
   // Accumulated metrics of each lane's run (zeroed by the driver when a run starts).
@@ -55,24 +46,12 @@ struct LaneBlock {
   bool sampled[kMaxWidth];    // the sample was recorded (the metrics include it)
 };
 
-// What every lane shares.
-struct LaneSettings {
-  double h;            // dt [s]
-  double w[6];         // cost weights
-  double error_bound;  // [m]
-  bool hold;           // sample-and-hold controller
-  bool same;           // the controller's model is the plant
-  bool use_pilot;      // the pilot block between the real and the seen error
-  bool saturate;       // clip the torques to +-torque_limit
-  double torque_limit[6];
-};
-
-// One step of every active lane (lanes_impl.cpp, one per width).
-using StepFunction = void (*)(const Mechanism& plant, const Mechanism& model, const LaneSettings& s,
+// One step of every active lane (lanes_impl.cpp, one per width): loop_kernel.hpp's step.
+using StepFunction = void (*)(const Mechanism& plant, const Mechanism& model, const StepSettings& s,
                               LaneBlock& b, LaneHost& host);
-void step_w2(const Mechanism&, const Mechanism&, const LaneSettings&, LaneBlock&, LaneHost&);
-void step_w4(const Mechanism&, const Mechanism&, const LaneSettings&, LaneBlock&, LaneHost&);
-void step_w8(const Mechanism&, const Mechanism&, const LaneSettings&, LaneBlock&, LaneHost&);
+void step_w2(const Mechanism&, const Mechanism&, const StepSettings&, LaneBlock&, LaneHost&);
+void step_w4(const Mechanism&, const Mechanism&, const StepSettings&, LaneBlock&, LaneHost&);
+void step_w8(const Mechanism&, const Mechanism&, const StepSettings&, LaneBlock&, LaneHost&);
 
-}  // namespace lanes_detail
+}  // namespace detail
 }  // namespace hexapilot

@@ -1,102 +1,70 @@
 #include "hexapilot/loop.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
-#include "kernels.hpp"
+#include "loop_kernel.hpp"
 
 namespace hexapilot {
 
 namespace {
 
-bool finite(const Vec6& v) { return v.allFinite(); }
+using Loop = LoopStateT<double>;
+using Status = StatusT<double>;
+using Sample = SampleT<double>;
 
-// x = M^-1 b for the symmetric positive definite 6x6 Mbar (Eq. 24 solved for u_ddot) by
-// L D L^T (kernels.hpp).
-Vec6 ldlt_solve(const Mat6& M, const Vec6& b) {
-  double Ma[6][6], ba[6], xa[6];
-  for (int i = 0; i < 6; ++i) {
-    ba[i] = b[i];
-    for (int j = 0; j <= i; ++j) Ma[i][j] = M(i, j);  // the lower triangle is read
-  }
-  ldlt_solve6(Ma, ba, xa);
-  return Vec6(xa[0], xa[1], xa[2], xa[3], xa[4], xa[5]);
+void copy(const Desired& d, DesiredT<double>& out) {
+  for (int i = 0; i < 6; ++i) out.u[i] = d.u[i], out.u_dot[i] = d.u_dot[i], out.u_ddot[i] = d.u_ddot[i];
 }
 
-// Scratch space of one run: the plant's and the controller's configurations and models.
-struct Workspace {
-  Configuration cfg, cfg_model;
-  ReducedDynamics dyn, dyn_model;
+inline Vec6 vec6(const double (&x)[6]) { return Vec6(x[0], x[1], x[2], x[3], x[4], x[5]); }
+
+// What the scalar loop adds to the step (loop_kernel.hpp's host): the pilot (one PilotFilter,
+// restarted at the first sample) and the force, Mbar a + hbar or an augmentation's.
+struct ScalarHost {
+  PilotFilter& pilot;
+  const LoopSettings& settings;
+  bool first_sample;
+  AdaptiveState* adaptive;  // null: plain CTC or NCT
+
+  void pilot_at_sample(const double (&e)[6], const double (&ed)[6], bool, double (&y)[6], double (&yd)[6]) {
+    if (first_sample)
+      pilot.reset(settings.pilot, settings.dt, vec6(e), vec6(ed));
+    else
+      pilot.advance(vec6(e), vec6(ed));
+    for (int i = 0; i < 6; ++i) y[i] = pilot.seen()[i], yd[i] = pilot.seen_dot()[i];
+  }
+  void pilot_at_stage(double c, const double (&e)[6], const double (&ed)[6], bool, double (&y)[6],
+                      double (&yd)[6]) const {
+    Vec6 ys, yds;
+    pilot.at_stage(c, vec6(e), vec6(ed), ys, yds);
+    for (int i = 0; i < 6; ++i) y[i] = ys[i], yd[i] = yds[i];
+  }
+  void force(const ModelT<double>& d, const double (&ud)[6], const double (&y)[6], const double (&yd)[6],
+             const double (&a)[6], bool record, double (&f)[6]) {
+    if (!adaptive) return model_force(d, a, f);
+    Mat6 Mbar;
+    Mat3 R, E;
+    Vec6 hbar;
+    for (int i = 0; i < 6; ++i) {
+      hbar[i] = d.hbar[i];
+      for (int j = 0; j < 6; ++j) Mbar(i, j) = d.Mbar[i][j];
+    }
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) R(i, j) = d.R[i][j], E(i, j) = d.E[i][j];
+    const Vec6 F = adaptive->force(Mbar, hbar, R, E, vec6(ud), vec6(y), vec6(yd), vec6(a), record);
+    for (int i = 0; i < 6; ++i) f[i] = F[i];
+  }
 };
 
-// Everything one run needs, and the evaluation of one RK4 stage.
-class Loop {
- public:
-  Loop(const Platform& plant, const Controller& ctrl, const Trajectory& traj, const LoopSettings& s)
-      : plant_(plant),
-        ctrl_(ctrl),
-        traj_(traj),
-        s_(s),
-        same_(same_params(plant.params(), ctrl.model().params())),
-        augmented_(ctrl.adaptation().kind != Augmentation::none) {}
-
-  // Plant acceleration at (u, u_dot) under torque tau; the plant's model is left in ws_.
-  RunStatus plant_model(const Vec6& u, const Vec6& u_dot) {
-    if (!finite(u) || !finite(u_dot)) return RunStatus::diverged;
-    if (!inverse_kinematics(plant_, u, ws_.cfg)) return RunStatus::workspace;
-    if (!reduced_dynamics(plant_, ws_.cfg, u_dot, ws_.dyn)) return RunStatus::singular;
-    return RunStatus::ok;
-  }
-  Vec6 plant_acceleration(const Vec6& tau) const {
-    return ldlt_solve(ws_.dyn.Mbar, ws_.dyn.Bbar * tau - ws_.dyn.hbar);  // Eq. 24
-  }
-
-  // Controller torque at (u, u_dot) seeing errors (e, e_dot); reuses the plant's model when the
-  // controller's model is the plant (the common case in tuning: 4 evaluations a step, not 5).
-  // record: this is the sample the augmentation's update uses.
-  RunStatus control(const Vec6& u, const Vec6& u_dot, const Vec6& e, const Vec6& e_dot, const Vec6& u_ddot_d,
-                    Vec6& tau, bool record = false) {
-    const ReducedDynamics* dyn = &ws_.dyn;
-    const Configuration* cfg = &ws_.cfg;
-    if (!same_) {
-      if (!inverse_kinematics(ctrl_.model(), u, ws_.cfg_model)) return RunStatus::workspace;
-      if (!reduced_dynamics(ctrl_.model(), ws_.cfg_model, u_dot, ws_.dyn_model)) return RunStatus::singular;
-      dyn = &ws_.dyn_model;
-      cfg = &ws_.cfg_model;
-    }
-    ControlStatus cs;
-    if (augmented_) {
-      cs = torque_for_force(ctrl_.model(), *dyn, state_.force(*dyn, *cfg, u_dot, e, e_dot, u_ddot_d, record),
-                            tau);
-    } else {
-      cs = computed_torque(ctrl_.model(), *dyn, commanded_acceleration(ctrl_.gains(), e, e_dot, u_ddot_d),
-                           tau);
-    }
-    if (cs != ControlStatus::ok) return RunStatus::singular;
-    if (!finite(tau)) return RunStatus::diverged;
-    if (s_.saturate) tau = tau.cwiseMax(-s_.torque_limit).cwiseMin(s_.torque_limit);
-    return RunStatus::ok;
-  }
-
-  Metrics run(Series* series, std::string* message);
-
- private:
-  const Platform& plant_;
-  const Controller& ctrl_;
-  const Trajectory& traj_;
-  const LoopSettings& s_;
-  const bool same_;
-  const bool augmented_;
-  AdaptiveState state_;  // the augmentation's z, theta_hat or phi
-  Workspace ws_;
-};
-
-void allocate(Series& out, int rows) {
+void allocate(Series& out, int rows, int estimate_columns) {
   out.t.assign(rows, 0.0);
   for (RowsX6* m : {&out.u, &out.u_dot, &out.u_ddot, &out.u_d, &out.u_d_dot, &out.u_d_ddot, &out.e_pilot,
                     &out.e_pilot_dot, &out.tau, &out.beta})
     m->setZero(rows, 6);
+  out.estimates.setZero(rows, estimate_columns);
 }
 
 void truncate(Series& out, int rows) {
@@ -104,132 +72,235 @@ void truncate(Series& out, int rows) {
   for (RowsX6* m : {&out.u, &out.u_dot, &out.u_ddot, &out.u_d, &out.u_d_dot, &out.u_d_ddot, &out.e_pilot,
                     &out.e_pilot_dot, &out.tau, &out.beta})
     m->conservativeResize(rows, 6);
+  out.estimates.conservativeResize(rows, out.estimates.cols());
 }
 
-Metrics Loop::run(Series* series, std::string* message) {
-  const int N = step_count(s_);
-  const double h = s_.dt;
-  const Vec6 w = s_.use_weights ? s_.weights : cost_weights(plant_);
-  Vec6 u = s_.use_start ? s_.start_u : plant_.params().home_pose;
-  Vec6 v = s_.use_start ? s_.start_u_dot : Vec6::Zero();
-  Metrics m;
-  Desired des;
+void record(Series& out, int k, const LoopSample& s) {
+  out.t[k] = s.t;
+  out.u.row(k) = s.u;
+  out.u_dot.row(k) = s.u_dot;
+  out.u_ddot.row(k) = s.u_ddot;
+  out.u_d.row(k) = s.desired.u;
+  out.u_d_dot.row(k) = s.desired.u_dot;
+  out.u_d_ddot.row(k) = s.desired.u_ddot;
+  out.e_pilot.row(k) = s.e_seen;
+  out.e_pilot_dot.row(k) = s.e_seen_dot;
+  out.tau.row(k) = s.tau;
+  out.beta.row(k) = s.crank_angles();
+  for (Eigen::Index j = 0; j < out.estimates.cols(); ++j) out.estimates(k, j) = s.estimates[j];
+}
+
+}  // namespace
+
+namespace detail {
+
+StepSettings step_settings(const LoopSettings& s, const Platform& plant, const Platform& model) {
+  StepSettings o{};
+  o.h = s.dt;
+  const Vec6 w = s.use_weights ? s.weights : cost_weights(plant);
+  for (int i = 0; i < 6; ++i) o.w[i] = w[i], o.torque_limit[i] = s.torque_limit[i];
+  o.error_bound = s.error_bound;
+  o.hold = s.hold;
+  o.same = same_params(plant.params(), model.params());
+  o.use_pilot = s.use_pilot;
+  o.saturate = s.saturate;
+  return o;
+}
+
+}  // namespace detail
+
+// --- ReferenceSegment and LoopSample ---------------------------------------------------------
+
+ReferenceSegment ReferenceSegment::of(const Trajectory& trajectory, double t, double dt, bool stages) {
+  ReferenceSegment r;
+  trajectory.evaluate(t, r.start);
+  if (stages) {
+    trajectory.evaluate(t + 0.5 * dt, r.middle);
+    trajectory.evaluate(t + 1.0 * dt, r.end);
+  } else {
+    r.middle = r.end = r.start;
+  }
+  return r;
+}
+
+namespace {
+
+// The quadratic of a held-acceleration sample at tau into the step (as Trajectory::sampled).
+Desired held_at(const Desired& s, double tau) {
+  Desired d;
+  d.u_ddot = s.u_ddot;
+  d.u_dot = s.u_dot + d.u_ddot * tau;
+  d.u = s.u + s.u_dot * tau + 0.5 * tau * tau * d.u_ddot;
+  return d;
+}
+
+}  // namespace
+
+ReferenceSegment ReferenceSegment::held(const Desired& sample, double dt) {
+  return {sample, held_at(sample, 0.5 * dt), held_at(sample, dt)};
+}
+
+ReferenceSegment ReferenceSegment::held(const Desired& sample, const Desired& next, double dt) {
+  return {sample, held_at(sample, 0.5 * dt), next};
+}
+
+Vec6 LoopSample::crank_angles() const {
+  Vec6 beta;
+  for (int n = 0; n < kLegs; ++n) beta[n] = std::atan2(sin_beta[n], cos_beta[n]);
+  return beta;
+}
+
+// --- ClosedLoop ------------------------------------------------------------------------------
+
+struct ClosedLoop::Impl {
+  Impl(const Platform& plant_, const Controller& controller_, const LoopSettings& settings_)
+      : plant(plant_),
+        controller(controller_),
+        settings(settings_),
+        plant_m(detail::mechanism_of(plant)),
+        model_m(detail::mechanism_of(controller.model())),
+        step(detail::step_settings(settings, plant, controller.model())),
+        gains(detail::gains_data(controller.gains())),
+        augmented(controller.adaptation().kind != Augmentation::none),
+        n_estimates(hexapilot::estimate_count(controller.adaptation().kind)) {}
+
+  const Platform plant;
+  const Controller controller;
+  const LoopSettings settings;
+  const detail::Mechanism plant_m, model_m;
+  const detail::StepSettings step;
+  const detail::GainsData gains;
+  const bool augmented;
+  const int n_estimates;
+  AdaptiveState adaptive;  // the augmentation's z, theta_hat or phi
   PilotFilter pilot;
-  if (series) allocate(*series, N + 1);
-  const int n_estimates = estimate_count(ctrl_.adaptation().kind);
-  if (series) series->estimates.setZero(N + 1, n_estimates);
-  if (augmented_) state_.reset(ctrl_.adaptation(), ctrl_.gains(), ctrl_.model().params());
-  Vec6 e2_sum = Vec6::Zero();
-  double fail_t = 0.0;
-  RunStatus st = RunStatus::ok;
+  Loop x{};         // the state at t_k and the metrics
+  Vec6 u, v;        // the state, for pose() and rates()
+  long k = 0;       // sample index of the current time
+  int samples = 0;  // samples taken
+  RunStatus status = RunStatus::ok;
+  double fail_t = 0.0;  // [s]
+  bool ended = false;   // finish() was called
+  LoopSample sample;
 
-  for (int k = 0; k <= N; ++k) {
-    const double t = k * h;
-    // Sample k: the real error, and what the controller sees of it.
-    traj_.evaluate(t, des);
-    const Vec6 e = des.u - u, e_dot = des.u_dot - v;
-    fail_t = t;
-    if (!finite(u) || !finite(v)) {
-      st = RunStatus::diverged;
-      break;
-    }
-    if (s_.use_pilot) {
-      if (k == 0)
-        pilot.reset(s_.pilot, h, e, e_dot);
-      else
-        pilot.advance(e, e_dot);
-    }
-    const Vec6& e_seen = s_.use_pilot ? pilot.seen() : e;
-    const Vec6& e_dot_seen = s_.use_pilot ? pilot.seen_dot() : e_dot;
-    if (!((w.cwiseProduct(e)).cwiseAbs().maxCoeff() <= s_.error_bound)) {
-      st = RunStatus::error_bound;
-      break;
-    }
-    // RK4 stage 1 and the controller's sample.
-    if ((st = plant_model(u, v)) != RunStatus::ok) break;
-    Vec6 tau;
-    if ((st = control(u, v, e_seen, e_dot_seen, des.u_ddot, tau, true)) != RunStatus::ok) break;
-    const Vec6 a1 = plant_acceleration(tau);
-    if (!finite(a1)) {
-      st = RunStatus::diverged;
-      break;
-    }
-
-    // Record the sample and accumulate the metrics by the left rectangle rule over each step:
-    // the torque is applied from t_k, and the sampled acceleration is its right limit there (a
-    // trapezoid would under-count fast transients).
-    if (k < N) {
-      m.cost += h * w.dot((des.u_ddot - a1).cwiseAbs());
-      m.torque_squared += h * tau.cwiseAbs2();
-    }
-    m.max_error = m.max_error.cwiseMax(e.cwiseAbs());
-    e2_sum += e.cwiseAbs2();
-    m.samples = k + 1;
-    if (series) {
-      series->t[k] = t;
-      series->u.row(k) = u;
-      series->u_dot.row(k) = v;
-      series->u_ddot.row(k) = a1;
-      series->u_d.row(k) = des.u;
-      series->u_d_dot.row(k) = des.u_dot;
-      series->u_d_ddot.row(k) = des.u_ddot;
-      series->e_pilot.row(k) = e_seen;
-      series->e_pilot_dot.row(k) = e_dot_seen;
-      series->tau.row(k) = tau;
-      series->beta.row(k) = coordinates(ws_.cfg).segment<6>(6);
-      if (n_estimates) state_.estimates(series->estimates.row(k).data());
-    }
-    if (k == N) break;
-
-    // RK4 stages 2-4; with hold = false the controller is evaluated at each of them.
-    const double c[3] = {0.5, 0.5, 1.0};
-    Vec6 us[3], vs[3], as[3];
-    const Vec6* prev_v = &v;
-    const Vec6* prev_a = &a1;
-    for (int i = 0; i < 3; ++i) {
-      us[i] = u + c[i] * h * *prev_v;
-      vs[i] = v + c[i] * h * *prev_a;
-      fail_t = t + c[i] * h;
-      if ((st = plant_model(us[i], vs[i])) != RunStatus::ok) break;
-      Vec6 tau_s = tau;
-      if (!s_.hold) {
-        Desired ds;
-        traj_.evaluate(t + c[i] * h, ds);
-        const Vec6 es = ds.u - us[i], eds = ds.u_dot - vs[i];
-        Vec6 ys = es, yds = eds;
-        if (s_.use_pilot) pilot.at_stage(c[i], es, eds, ys, yds);
-        if ((st = control(us[i], vs[i], ys, yds, ds.u_ddot, tau_s)) != RunStatus::ok) break;
-      }
-      as[i] = plant_acceleration(tau_s);
-      prev_v = &vs[i];
-      prev_a = &as[i];
-    }
-    if (st != RunStatus::ok) break;
-    if (augmented_) state_.advance(h);  // the law's update from sample k, held over the step
-    u += (h / 6.0) * (v + 2.0 * vs[0] + 2.0 * vs[1] + vs[2]);
-    v += (h / 6.0) * (a1 + 2.0 * as[0] + 2.0 * as[1] + as[2]);
+  void reset(const Vec6& u0, const Vec6& v0) {
+    x = Loop{};
+    for (int i = 0; i < 6; ++i) x.u[i] = u0[i], x.v[i] = v0[i];
+    u = u0, v = v0;
+    k = 0, samples = 0, status = RunStatus::ok, fail_t = 0.0, ended = false;
+    sample = LoopSample();
+    if (augmented) adaptive.reset(controller.adaptation(), controller.gains(), controller.model().params());
   }
 
-  const int n = std::max(m.samples, 1);
-  m.rms_error = (e2_sum / n).cwiseSqrt();
-  m.status = st;
-  if (st != RunStatus::ok) {
+  // One step of the kernel from t_k (last: the sample only).
+  RunStatus run(const ReferenceT<double>& ref, const Desired& desired, bool last) {
+    if (status != RunStatus::ok || ended) return status;
+    const double h = step.h, t = k * h;
+    Status st{{kOk}, {0}, {false}};
+    Sample out;
+    ScalarHost host{pilot, settings, k == 0, augmented ? &adaptive : nullptr};
+    closed_loop_step(plant_m, model_m, step, gains, ref, last, host, x, st, out);
+    if (st.sampled[0]) {
+      ++samples;
+      sample.t = t;
+      sample.u = u, sample.u_dot = v;
+      sample.u_ddot = vec6(out.u_ddot);
+      sample.desired = desired;
+      sample.e_seen = vec6(out.e_seen), sample.e_seen_dot = vec6(out.e_dot_seen);
+      sample.tau = vec6(out.tau);
+      sample.cos_beta = vec6(out.cb), sample.sin_beta = vec6(out.sb);
+      if (n_estimates) adaptive.estimates(sample.estimates.data());
+    }
+    if (st.code[0] != kOk) {
+      const double c[4] = {0.0, 0.5, 0.5, 1.0};  // the RK4 stage at fault
+      status = static_cast<RunStatus>(st.code[0]);
+      fail_t = st.stage[0] == 0 ? t : t + c[st.stage[0]] * h;
+      return status;
+    }
+    if (last) {
+      ended = true;
+      return status;
+    }
+    if (augmented) adaptive.advance(h);  // the law's update from sample k, held over the step
+    ++k;
+    u = vec6(x.u), v = vec6(x.v);
+    return status;
+  }
+};
+
+ClosedLoop::ClosedLoop(const Platform& plant, const Controller& controller, const LoopSettings& settings) {
+  validate_step_settings(settings);
+  impl_ = std::make_unique<Impl>(plant, controller, settings);
+  // Size the pilot's delay line now (its reset at the first sample then reuses it).
+  if (settings.use_pilot) impl_->pilot.reset(settings.pilot, settings.dt, Vec6::Zero(), Vec6::Zero());
+  reset();
+}
+
+ClosedLoop::~ClosedLoop() = default;
+ClosedLoop::ClosedLoop(ClosedLoop&&) noexcept = default;
+ClosedLoop& ClosedLoop::operator=(ClosedLoop&&) noexcept = default;
+
+void ClosedLoop::reset() {
+  const LoopSettings& s = impl_->settings;
+  impl_->reset(s.use_start ? s.start_u : impl_->plant.params().home_pose,
+               s.use_start ? s.start_u_dot : Vec6::Zero());
+}
+
+void ClosedLoop::reset(const Vec6& u, const Vec6& u_dot) {
+  if (!(u.allFinite() && u_dot.allFinite())) throw std::invalid_argument("start state must be finite");
+  impl_->reset(u, u_dot);
+}
+
+RunStatus ClosedLoop::step(const ReferenceSegment& segment) {
+  ReferenceT<double> ref;
+  copy(segment.start, ref.at[0]);
+  copy(segment.middle, ref.at[1]);
+  copy(segment.end, ref.at[2]);
+  return impl_->run(ref, segment.start, false);
+}
+
+RunStatus ClosedLoop::finish(const Desired& desired) {
+  ReferenceT<double> ref;
+  copy(desired, ref.at[0]);
+  ref.at[1] = ref.at[2] = ref.at[0];
+  return impl_->run(ref, desired, true);
+}
+
+long ClosedLoop::sample_index() const { return impl_->k; }
+double ClosedLoop::time() const { return impl_->k * impl_->step.h; }
+const Vec6& ClosedLoop::pose() const { return impl_->u; }
+const Vec6& ClosedLoop::rates() const { return impl_->v; }
+int ClosedLoop::samples() const { return impl_->samples; }
+const LoopSample& ClosedLoop::sample() const { return impl_->sample; }
+RunStatus ClosedLoop::status() const { return impl_->status; }
+double ClosedLoop::failure_time() const { return impl_->fail_t; }
+bool ClosedLoop::finished() const { return impl_->ended || impl_->status != RunStatus::ok; }
+int ClosedLoop::estimate_count() const { return impl_->n_estimates; }
+
+Metrics ClosedLoop::metrics() const {
+  const Impl& L = *impl_;
+  Metrics m;
+  m.cost = L.x.cost;
+  for (int i = 0; i < 6; ++i) {
+    m.max_error[i] = L.x.max_error[i];
+    m.torque_squared[i] = L.x.torque_squared[i];
+    m.rms_error[i] = std::sqrt(L.x.e2_sum[i] / std::max(L.samples, 1));
+  }
+  m.status = L.status;
+  m.samples = L.samples;
+  if (L.status != RunStatus::ok) {
     m.cost = INFINITY;
-    m.failure_time = fail_t;
-    if (series) {
-      truncate(*series, m.samples);
-      series->estimates.conservativeResize(m.samples, n_estimates);
-    }
-    if (message) {
-      char buf[200];
-      std::snprintf(buf, sizeof buf, "%s at t = %.6g s", status_name(st), fail_t);
-      *message = buf;
-    }
+    m.failure_time = L.fail_t;
   }
   return m;
 }
 
-}  // namespace
+std::string ClosedLoop::message() const {
+  if (impl_->status == RunStatus::ok) return "";
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "%s at t = %.6g s", status_name(impl_->status), impl_->fail_t);
+  return buf;
+}
 
 const char* status_name(RunStatus s) {
   switch (s) {
@@ -254,12 +325,38 @@ Vec6 cost_weights(const Platform& platform) {
   return w;
 }
 
-void validate_settings(const LoopSettings& s) {
-  char buf[240];
+namespace {
+
+void validate_dt(const LoopSettings& s) {
   if (!(std::isfinite(s.dt) && s.dt > 0.0)) {
+    char buf[240];
     std::snprintf(buf, sizeof buf, "dt must be > 0, got %g s", s.dt);
     throw std::invalid_argument(buf);
   }
+}
+
+// What a step reads apart from dt.
+void validate_step_rest(const LoopSettings& s) {
+  if (!(s.error_bound > 0.0)) throw std::invalid_argument("error_bound must be > 0");
+  if (s.saturate && !(s.torque_limit.minCoeff() > 0.0))
+    throw std::invalid_argument("torque_limit must be > 0 on every actuator");
+  if (s.use_start && !(s.start_u.allFinite() && s.start_u_dot.allFinite()))
+    throw std::invalid_argument("start state must be finite");
+  if (s.use_weights && !(s.weights.allFinite() && s.weights.minCoeff() >= 0.0))
+    throw std::invalid_argument("cost weights must be finite and >= 0");
+  if (s.use_pilot) pilot_delay_steps(s.pilot, s.dt);
+}
+
+}  // namespace
+
+void validate_step_settings(const LoopSettings& s) {
+  validate_dt(s);
+  validate_step_rest(s);
+}
+
+void validate_settings(const LoopSettings& s) {
+  char buf[240];
+  validate_dt(s);
   if (!(std::isfinite(s.t_span) && s.t_span > 0.0)) {
     std::snprintf(buf, sizeof buf, "t_span must be > 0, got %g s", s.t_span);
     throw std::invalid_argument(buf);
@@ -278,14 +375,7 @@ void validate_settings(const LoopSettings& s) {
     throw std::invalid_argument(buf);
   }
   if (!(s.max_series_bytes > 0.0)) throw std::invalid_argument("max_series_bytes must be > 0");
-  if (!(s.error_bound > 0.0)) throw std::invalid_argument("error_bound must be > 0");
-  if (s.saturate && !(s.torque_limit.minCoeff() > 0.0))
-    throw std::invalid_argument("torque_limit must be > 0 on every actuator");
-  if (s.use_start && !(s.start_u.allFinite() && s.start_u_dot.allFinite()))
-    throw std::invalid_argument("start state must be finite");
-  if (s.use_weights && !(s.weights.allFinite() && s.weights.minCoeff() >= 0.0))
-    throw std::invalid_argument("cost weights must be finite and >= 0");
-  if (s.use_pilot) pilot_delay_steps(s.pilot, s.dt);
+  validate_step_rest(s);
 }
 
 double series_bytes(const LoopSettings& s, int estimate_columns) {
@@ -328,8 +418,29 @@ bool same_params(const Params& a, const Params& b) {
 Metrics simulate(const Platform& plant, const Controller& controller, const Trajectory& trajectory,
                  const LoopSettings& settings, Series* series, std::string* message) {
   if (series) validate_series(settings, estimate_count(controller.adaptation().kind));
-  Loop loop(plant, controller, trajectory, settings);
-  return loop.run(series, message);
+  const int N = step_count(settings);
+  const double h = settings.dt;
+  ClosedLoop loop(plant, controller, settings);
+  if (series) allocate(*series, N + 1, loop.estimate_count());
+  for (int k = 0; k <= N; ++k) {
+    const double t = k * h;
+    RunStatus st;
+    if (k < N) {
+      st = loop.step(ReferenceSegment::of(trajectory, t, h, !settings.hold));
+    } else {
+      Desired d;
+      trajectory.evaluate(t, d);
+      st = loop.finish(d);
+    }
+    if (series && loop.samples() == k + 1) record(*series, k, loop.sample());
+    if (st != RunStatus::ok) break;
+  }
+  const Metrics m = loop.metrics();
+  if (m.status != RunStatus::ok) {
+    if (series) truncate(*series, m.samples);
+    if (message) *message = loop.message();
+  }
+  return m;
 }
 
 }  // namespace hexapilot

@@ -90,7 +90,11 @@ void Trajectory::evaluate(double t, Desired& d) const {
   d.u_dot.setZero();
   d.u_ddot.setZero();
   const double a = amplitude_, w = frequency_;
-  const double s = std::sin(w * t), c = std::cos(w * t);
+  // sin(w t), cos(w t): only the sinusoidal paths read them (the batch lanes evaluate the
+  // reference of every lane at every step).
+  const bool sinusoidal = kind_ == TrajectoryKind::path1 || kind_ == TrajectoryKind::path2 ||
+                          kind_ == TrajectoryKind::path3 || kind_ == TrajectoryKind::twist;
+  const double s = sinusoidal ? std::sin(w * t) : 0.0, c = sinusoidal ? std::cos(w * t) : 0.0;
   switch (kind_) {
     case TrajectoryKind::path1:  // z = z0 + a sin(w t)   (Eq. 41)
       d.u[2] += a * s, d.u_dot[2] = a * w * c, d.u_ddot[2] = -a * w * w * s;

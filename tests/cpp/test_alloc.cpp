@@ -6,13 +6,15 @@
 #include <new>
 
 #include "common.hpp"
+#include "hexapilot/batch.hpp"
 #include "hexapilot/lanes.hpp"
 #include "hexapilot/loop.hpp"
 #include "hexapilot/washout.hpp"
 
 namespace {
 std::atomic<long> g_allocations{0};
-}
+std::atomic<long> g_bytes{0};  // bytes asked for
+}  // namespace
 
 extern "C" {
 void* __real_malloc(size_t);
@@ -20,20 +22,24 @@ void* __real_calloc(size_t, size_t);
 void* __real_realloc(void*, size_t);
 void* __wrap_malloc(size_t n) {
   ++g_allocations;
+  g_bytes += static_cast<long>(n);
   return __real_malloc(n);
 }
 void* __wrap_calloc(size_t a, size_t b) {
   ++g_allocations;
+  g_bytes += static_cast<long>(a * b);
   return __real_calloc(a, b);
 }
 void* __wrap_realloc(void* p, size_t n) {
   ++g_allocations;
+  g_bytes += static_cast<long>(n);
   return __real_realloc(p, n);
 }
 }
 
 void* operator new(size_t n) {
   ++g_allocations;
+  g_bytes += static_cast<long>(n);
   if (void* p = __real_malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
 }
@@ -176,6 +182,71 @@ TEST(NoAllocation, AugmentedControllersAllocateOnlyBeforeTheSteps) {
       EXPECT_EQ(count(0.1, hold, false), count(1.0, hold, false)) << static_cast<int>(kind);
       EXPECT_EQ(count(0.1, hold, true), count(1.0, hold, true)) << static_cast<int>(kind);
     }
+  }
+}
+
+TEST(NoAllocation, ClosedLoopStepsAllocateNothing) {
+  // The step object allocates when it is made; its steps, resets and reads allocate nothing,
+  // with a delayed pilot, an augmented law and a plant that differs from the model.
+  Params heavy;
+  heavy.platform_mass = 3.0;
+  const Platform model, plant(heavy);
+  const Trajectory traj = Trajectory::named("path1", model.params().home_pose);
+  for (bool hold : {true, false}) {
+    Adaptation ad;
+    ad.kind = Augmentation::neuro_fuzzy;
+    LoopSettings s;
+    s.hold = hold;
+    s.use_pilot = true;
+    s.pilot = Pilot{0.004, 0.01};
+    ClosedLoop loop(plant, Controller(model, Gains(), ad), s);
+    double sink = 0.0;
+    const long before = g_allocations;
+    for (int pass = 0; pass < 2; ++pass) {
+      loop.reset();
+      for (int k = 0; k < 400; ++k) {
+        EXPECT_EQ(loop.step(ReferenceSegment::of(traj, k * s.dt, s.dt, !hold)), RunStatus::ok);
+        sink += loop.pose()[2] + loop.sample().tau[0] + loop.sample().crank_angles()[1] + loop.metrics().cost;
+      }
+    }
+    EXPECT_EQ(g_allocations - before, 0) << "hold " << hold;
+    EXPECT_TRUE(std::isfinite(sink));
+  }
+}
+
+TEST(NoAllocation, TheLanesKeepNoPerSampleTable) {
+  // The memory of a batch in lanes does not grow with its length: the reference is evaluated
+  // step by step, nothing is stored per sample (a table of it took 432 bytes a step without
+  // hold, 4 GiB for one row over 2e4 s).
+  const Platform p;
+  const Trajectory traj = Trajectory::named("path1", p.params().home_pose);
+  std::vector<Controller> ctrls;
+  std::vector<double> genes;
+  for (int i = 0; i < 9; ++i) {
+    Gains g;
+    g.kp *= 1.0 + 0.05 * i;
+    ctrls.emplace_back(p, g);
+    double row[12];
+    genes_from_gains(g, row);
+    genes.insert(genes.end(), row, row + 12);
+  }
+  std::vector<Metrics> runs;
+  runs.reserve(ctrls.size());
+  for (int w : {2, 4, 8}) {
+    if (!lane_width_supported(w)) continue;
+    auto bytes = [&](double t_span, bool batch) {
+      LoopSettings s;
+      s.t_span = t_span;
+      s.hold = false;
+      const long before = g_bytes;
+      if (batch)
+        simulate_batch(p, p, ControllerKind::ctc, traj, genes.data(), 9, s, 1, w);
+      else
+        simulate_lanes(p, ctrls, traj, s, runs, 1, w);
+      return g_bytes - before;
+    };
+    EXPECT_EQ(bytes(0.05, false), bytes(1.0, false)) << "width " << w;
+    EXPECT_EQ(bytes(0.05, true), bytes(1.0, true)) << "width " << w;
   }
 }
 

@@ -277,3 +277,228 @@ TEST(Loop, ControllerOnTheTrajectoryAppliesTheInverseDynamicsOfTheFeedforward) {
 
 }  // namespace
 }  // namespace hexapilot::test
+
+// The closed loop one step at a time (ClosedLoop, loop.hpp).
+namespace hexapilot::test {
+namespace {
+
+// RK4 on (u, u_dot) with the plant's forward dynamics (Eigen's LLT of Mbar) under the torque
+// tau_at(stage, u, u_dot) (stage 0 at t, 1 and 2 at t + h/2, 3 at t + h): the loop's
+// discretisation written with the public functions, independently of the loop's kernel.
+template <class Torque>
+void rk4_step(const Platform& plant, double h, Vec6& u, Vec6& v, Torque tau_at) {
+  auto accel = [&](int stage, const Vec6& x, const Vec6& xd) {
+    return forward_dynamics(reduced(plant, x, xd), tau_at(stage, x, xd));
+  };
+  const Vec6 a1 = accel(0, u, v);
+  const Vec6 u2 = u + 0.5 * h * v, v2 = v + 0.5 * h * a1;
+  const Vec6 a2 = accel(1, u2, v2);
+  const Vec6 u3 = u + 0.5 * h * v2, v3 = v + 0.5 * h * a2;
+  const Vec6 a3 = accel(2, u3, v3);
+  const Vec6 u4 = u + h * v3, v4 = v + h * a3;
+  const Vec6 a4 = accel(3, u4, v4);
+  u += (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4);
+  v += (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+}
+
+// CTC's torque from the controller's model (Eq. 27) by Eigen's pivoted LU of Bbar.
+Vec6 ctc_torque(const Platform& model, const Gains& g, const Vec6& u, const Vec6& v, const Desired& d) {
+  const ReducedDynamics r = reduced(model, u, v);
+  const Vec6 a = d.u_ddot + g.kv.cwiseProduct(d.u_dot - v) + g.kp.cwiseProduct(d.u - u);
+  return inverse_dynamics(r, a);
+}
+
+double rel(const Vec6& a, const Vec6& b) { return (a - b).cwiseAbs().maxCoeff() / b.cwiseAbs().maxCoeff(); }
+
+TEST(ClosedLoop, AStepIsRk4OfTheForwardDynamicsUnderTheLaw) {
+  // From a state off the path, with a plant heavier than the model: the held torque (hold) or
+  // the law at every stage (hold = false), against RK4 written with the public functions.
+  const Platform model;
+  Params q;
+  q.platform_mass = 2.2;
+  q.platform_com = Vec3(0.003, -0.002, 0.01);
+  const Platform plant(q);
+  const Gains g = ctc_gains();
+  const Trajectory traj = Trajectory::named("path2", model.params().home_pose);
+  const double h = 1e-3, t0 = 0.25;
+  Vec6 u0 = model.params().home_pose, v0;
+  u0 += (Vec6() << 0.004, -0.003, 0.01, 0.02, -0.015, 0.03).finished();
+  v0 << 0.05, -0.02, 0.1, 0.2, -0.1, 0.15;
+  for (bool hold : {true, false}) {
+    LoopSettings s;
+    s.hold = hold;
+    ClosedLoop loop(plant, Controller(model, g), s);
+    loop.reset(u0, v0);
+    const ReferenceSegment seg = ReferenceSegment::of(traj, t0, h);
+    ASSERT_EQ(loop.step(seg), RunStatus::ok);
+    Vec6 u = u0, v = v0;
+    const Vec6 tau0 = ctc_torque(model, g, u0, v0, seg.start);
+    rk4_step(plant, h, u, v, [&](int stage, const Vec6& x, const Vec6& xd) {
+      if (hold || stage == 0) return tau0;
+      return ctc_torque(model, g, x, xd, stage < 3 ? seg.middle : seg.end);
+    });
+    EXPECT_LT(rel(loop.pose() - u0, u - u0), 1e-10) << "hold " << hold;
+    EXPECT_LT(rel(loop.rates() - v0, v - v0), 1e-10) << "hold " << hold;
+    EXPECT_LT(rel(loop.sample().tau, tau0), 1e-12);
+    EXPECT_LT(rel(loop.sample().u_ddot, forward_dynamics(reduced(plant, u0, v0), tau0)), 1e-12);
+    EXPECT_EQ(loop.sample().u, u0);
+    EXPECT_EQ(loop.sample().e_seen, seg.start.u - u0);
+    EXPECT_LT(rel(loop.sample().crank_angles(), crank_angles(plant, u0)), 1e-14);
+    EXPECT_EQ(loop.sample_index(), 1);
+    EXPECT_EQ(loop.samples(), 1);
+    EXPECT_DOUBLE_EQ(loop.time(), h);
+  }
+}
+
+TEST(ClosedLoop, StreamingAHeldAccelerationReferenceEqualsSimulateOnItsTrajectory) {
+  // Samples whose acceleration is held over each step (exact integrals, as the washout's), fed
+  // one segment at a time, against simulate on Trajectory::sampled of the same samples, with a
+  // plant heavier than the model (so that the loop has errors to measure).
+  const Platform p;
+  Params q;
+  q.platform_mass = 2.5;
+  const Platform plant(q);
+  const double h = 1e-3;
+  const int N = 600;
+  RowsX6 U(N + 1, 6), V(N + 1, 6), A(N + 1, 6);
+  Vec6 u = p.params().home_pose, v = Vec6::Zero();
+  for (int k = 0; k <= N; ++k) {
+    Vec6 a;
+    for (int i = 0; i < 6; ++i) a[i] = (i < 3 ? 0.3 : 1.0) * std::sin(3.0 * k * h + i) * (k * h);
+    U.row(k) = u, V.row(k) = v, A.row(k) = a;
+    u += h * v + 0.5 * h * h * a;
+    v += h * a;
+  }
+  const Trajectory traj = Trajectory::sampled(h, U, V, A);
+  auto sample = [&](int k) {
+    return Desired{U.row(k).transpose(), V.row(k).transpose(), A.row(k).transpose()};
+  };
+  for (bool hold : {true, false}) {
+    LoopSettings s;
+    s.t_span = N * h;
+    s.hold = hold;
+    s.use_pilot = true;
+    s.pilot = Pilot{0.005, 0.02};
+    Gains g = nct_gains(0.8, 1.2);
+    const Controller ctrl(p, g);
+    const Metrics batch = simulate(plant, ctrl, traj, s);
+    ClosedLoop loop(plant, ctrl, s);
+    for (int k = 0; k < N; ++k)
+      ASSERT_EQ(loop.step(ReferenceSegment::held(sample(k), sample(k + 1), h)), RunStatus::ok);
+    ASSERT_EQ(loop.finish(sample(N)), RunStatus::ok);
+    const Metrics m = loop.metrics();
+    ASSERT_EQ(batch.status, RunStatus::ok);
+    EXPECT_EQ(m.samples, N + 1);
+    EXPECT_LE(std::fabs(m.cost - batch.cost), 1e-12 * batch.cost) << "hold " << hold;
+    EXPECT_LT(rel(m.rms_error, batch.rms_error), 1e-10) << "hold " << hold;
+    EXPECT_LT(rel(m.torque_squared, batch.torque_squared), 1e-12) << "hold " << hold;
+    // The segment's middle is the quadratic at dt/2, as the trajectory evaluates it.
+    Desired mid;
+    traj.evaluate(0.3 + 0.5 * h, mid);
+    const ReferenceSegment seg = ReferenceSegment::held(sample(300), h);
+    EXPECT_LT(rel(seg.middle.u, mid.u), 1e-15);
+    EXPECT_LT(rel(seg.middle.u_dot, mid.u_dot), 1e-12);
+    EXPECT_EQ(seg.middle.u_ddot, mid.u_ddot);
+  }
+}
+
+TEST(ClosedLoop, AFailureEndsTheRunWhereItHappened) {
+  // Path 1 at twice its amplitude leaves the workspace; then every call returns the status
+  // and changes nothing, until reset starts the same run again.
+  const Platform p;
+  const Trajectory traj = Trajectory::named("path1", p.params().home_pose, 0.2);
+  LoopSettings s;
+  s.t_span = 1.0;
+  const Controller ctrl(p, ctc_gains());
+  const Metrics batch = simulate(p, ctrl, traj, s);
+  ASSERT_EQ(batch.status, RunStatus::workspace);
+  ClosedLoop loop(p, ctrl, s);
+  for (int pass = 0; pass < 2; ++pass) {
+    RunStatus st = RunStatus::ok;
+    for (int k = 0; k < 1000 && st == RunStatus::ok; ++k)
+      st = loop.step(ReferenceSegment::of(traj, k * s.dt, s.dt));
+    EXPECT_EQ(st, RunStatus::workspace);
+    EXPECT_EQ(loop.failure_time(), batch.failure_time);
+    EXPECT_EQ(loop.metrics().samples, batch.samples);
+    EXPECT_TRUE(std::isinf(loop.metrics().cost));
+    EXPECT_TRUE(loop.finished());
+    EXPECT_NE(loop.message().find("workspace at t = "), std::string::npos) << loop.message();
+    const Vec6 u = loop.pose();
+    const long k = loop.sample_index();
+    EXPECT_EQ(loop.step(ReferenceSegment::of(traj, k * s.dt, s.dt)), RunStatus::workspace);
+    Desired d;
+    traj.evaluate(k * s.dt, d);
+    EXPECT_EQ(loop.finish(d), RunStatus::workspace);
+    EXPECT_EQ(loop.pose(), u);
+    EXPECT_EQ(loop.sample_index(), k);
+    EXPECT_EQ(loop.metrics().samples, batch.samples);
+    loop.reset();
+    EXPECT_EQ(loop.status(), RunStatus::ok);
+    EXPECT_EQ(loop.pose(), p.params().home_pose);
+    EXPECT_EQ(loop.samples(), 0);
+  }
+}
+
+TEST(ClosedLoop, ResetStartsAFreshRun) {
+  // An augmented law and a delayed pilot carry state from step to step: after reset the same
+  // steps give the same run, bit for bit, and finish ends it.
+  Params heavy;
+  heavy.platform_mass = 3.0;
+  const Platform model, plant(heavy);
+  const Trajectory traj = Trajectory::named("path1", model.params().home_pose);
+  for (Augmentation kind : {Augmentation::integral, Augmentation::adaptive, Augmentation::neuro_fuzzy}) {
+    Adaptation ad;
+    ad.kind = kind;
+    LoopSettings s;
+    s.use_pilot = true;
+    s.pilot = Pilot{0.004, 0.01};  // (a longer delay destabilises these gains on this plant)
+    ClosedLoop loop(plant, Controller(model, ctc_gains(), ad), s);
+    Metrics first;
+    LoopSample sample;
+    for (int pass = 0; pass < 2; ++pass) {
+      if (pass) loop.reset();
+      for (int k = 0; k < 300; ++k)
+        ASSERT_EQ(loop.step(ReferenceSegment::of(traj, k * s.dt, s.dt, false)), RunStatus::ok);
+      Desired d;
+      traj.evaluate(300 * s.dt, d);
+      ASSERT_EQ(loop.finish(d), RunStatus::ok);
+      EXPECT_TRUE(loop.finished());
+      EXPECT_EQ(loop.step(ReferenceSegment::of(traj, 300 * s.dt, s.dt)), RunStatus::ok);
+      EXPECT_EQ(loop.samples(), 301) << "a step after finish does nothing";
+      const Metrics m = loop.metrics();
+      if (pass == 0) {
+        first = m, sample = loop.sample();
+        continue;
+      }
+      EXPECT_EQ(m.cost, first.cost) << static_cast<int>(kind);
+      EXPECT_EQ(m.max_error, first.max_error);
+      EXPECT_EQ(loop.sample().estimates, sample.estimates);
+      EXPECT_EQ(loop.sample().tau, sample.tau);
+    }
+  }
+}
+
+TEST(ClosedLoop, BadSettingsAndStatesAreRefused) {
+  const Platform p;
+  const Controller ctrl(p, ctc_gains());
+  LoopSettings s;
+  s.t_span = -1.0;  // a step does not read it
+  EXPECT_NO_THROW(ClosedLoop(p, ctrl, s));
+  s.dt = 0.0;
+  try {
+    ClosedLoop loop(p, ctrl, s);
+    FAIL() << "dt = 0 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("dt"), std::string::npos) << e.what();
+  }
+  s.dt = 1e-3;
+  s.use_pilot = true;
+  s.pilot = Pilot{0.0105, 0.1};
+  EXPECT_THROW(ClosedLoop(p, ctrl, s), std::invalid_argument);
+  s.use_pilot = false;
+  ClosedLoop loop(p, ctrl, s);
+  EXPECT_THROW(loop.reset(p.params().home_pose, Vec6::Constant(NAN)), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace hexapilot::test

@@ -73,6 +73,8 @@ void set_payload_parameters(Params& p, const Vec10& theta);
 // Y(u, u_dot, a): the platform's share of Mbar a + hbar is Y theta (see above). config from
 // inverse_kinematics at u; a the task acceleration; gravity [m/s^2].
 Mat6x10 payload_regressor(const Configuration& config, const Vec6& u_dot, const Vec6& a, double gravity);
+// The same from the configuration's rotation R_p and angular-velocity map E alone.
+Mat6x10 payload_regressor(const Mat3& R_p, const Mat3& E, const Vec6& u_dot, const Vec6& a, double gravity);
 
 // The legs' known part (Mbar - M_p) a + (hbar - h_p) of a reduced model.
 inline Vec6 legs_part(const ReducedDynamics& dyn, const Vec6& a) {
@@ -114,10 +116,12 @@ class AdaptiveState {
   // Validated ad (the Controller's), the controller's model and gains; the state starts at
   // z = 0, theta_hat = theta(model), phi = 0.
   void reset(const Adaptation& ad, const Gains& gains, const Params& model);
-  // The task force Mbar_hat a + hbar_hat at the state the controller sees. dyn and config are
-  // the controller's model's at (u, u_dot). record: remember what the update at this sample needs.
-  Vec6 force(const ReducedDynamics& dyn, const Configuration& config, const Vec6& u_dot, const Vec6& e,
-             const Vec6& e_dot, const Vec6& u_ddot_d, bool record);
+  // The task force Mbar_hat a + hbar_hat at the state the controller sees (e, e_dot), given
+  // the outer loop's a = commanded_acceleration(gains, e, e_dot, u_ddot_d). Mbar, hbar, R_p and
+  // E are the controller's model's at (u, u_dot). record: remember what the update at this
+  // sample needs.
+  Vec6 force(const Mat6& Mbar, const Vec6& hbar, const Mat3& R_p, const Mat3& E, const Vec6& u_dot,
+             const Vec6& e, const Vec6& e_dot, const Vec6& a, bool record);
   // One Euler step of the law over dt from the recorded sample, then the projection.
   void advance(double dt);
   // The estimates at the current sample (estimate_count(kind) values).
