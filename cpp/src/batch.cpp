@@ -3,11 +3,26 @@
 #include <atomic>
 #include <exception>
 #include <mutex>
+#include <stdexcept>
+#include <string>
 #include <thread>
 
 #include "hexapilot/lanes.hpp"
 
 namespace hexapilot {
+
+int batch_kernel(int lanes, int n_rows, bool augmented) {
+  if (augmented || lanes == kScalar) return kScalar;
+  if (lanes == kLanesBest) {
+    const int w = best_lane_width();
+    return n_rows >= w ? w : kScalar;  // fewer rows than lanes: the scalar loop is faster
+  }
+  if (!lane_width_supported(lanes))
+    throw std::invalid_argument("lane width " + std::to_string(lanes) + " (" + lane_isa(lanes) +
+                                ") is not supported by this CPU; best is " +
+                                std::to_string(best_lane_width()));
+  return lanes;
+}
 
 BatchResult simulate_batch(const Platform& plant, const Platform& model, ControllerKind kind,
                            const Trajectory& trajectory, const double* genes, int n_rows,
@@ -36,8 +51,9 @@ BatchResult simulate_batch(const Platform& plant, const Platform& model, Control
 
   BatchResult out;
   // The lanes hold CTC and NCT; an augmented controller (adaptive.hpp) runs on the scalar loop.
-  if (lanes != kScalar && prototype.kind == Augmentation::none) {
-    simulate_lanes(plant, controllers, trajectory, settings, out.runs, threads, lanes);
+  out.lanes = batch_kernel(lanes, n_rows, prototype.kind != Augmentation::none);
+  if (out.lanes != kScalar) {
+    simulate_lanes(plant, controllers, trajectory, settings, out.runs, threads, out.lanes);
     return out;
   }
   out.runs.resize(n_rows);

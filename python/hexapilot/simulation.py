@@ -343,10 +343,11 @@ def simulate_batch(
     threads : int, optional
         Worker threads (default: all cores). Results do not depend on it.
     lanes : int
-        The kernel: -1 (default) the widest SIMD lanes this CPU runs (``_core.simd_info()``),
-        0 the scalar loop of :func:`simulate` one run after another (bit-identical to it), or
-        a lane width 2, 4 or 8. Lanes equal the scalar loop to 1e-12 relative
-        (docs/throughput.md).
+        The kernel: -1 (default) the widest SIMD lanes this CPU runs (``_core.simd_info()``)
+        when there are at least as many rows as lanes, else the scalar loop (where a block of
+        lanes would be mostly empty it is the faster one); 0 the scalar loop of
+        :func:`simulate` one run after another (bit-identical to it), or a lane width 2, 4 or
+        8. Lanes equal the scalar loop to 1e-12 relative (docs/throughput.md).
     t_span, dt, pilot, start, hold, torque_limit, error_bound, weights
         As in :func:`simulate`, shared by every row.
 

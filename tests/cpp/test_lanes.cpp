@@ -241,5 +241,34 @@ TEST(Lanes, BatchIsTheSameWhateverTheThreads) {
   }
 }
 
+TEST(Lanes, TheBatchTakesTheScalarLoopWhereLanesCannotPay) {
+  // Fewer rows than lanes: the default kernel is the scalar loop (a mostly empty block of lanes
+  // costs more than the runs alone); from a full block on, the lanes. An explicit width is
+  // honoured; an augmented controller always runs on the scalar loop.
+  const Platform p;
+  const Trajectory traj = Trajectory::named("path1", p.params().home_pose);
+  LoopSettings s;
+  s.t_span = 0.2;
+  const int W = best_lane_width();
+  std::vector<double> genes;
+  for (const Controller& c : family(p, ControllerKind::nct, W)) {
+    double row[16];
+    genes_from_gains(c.gains(), row);
+    genes.insert(genes.end(), row, row + 16);
+  }
+  for (int n : {1, W - 1, W}) {
+    const BatchResult best = simulate_batch(p, p, ControllerKind::nct, traj, genes.data(), n, s, 1);
+    EXPECT_EQ(best.lanes, n < W ? kScalar : W) << n << " rows";
+    EXPECT_EQ(batch_kernel(kLanesBest, n, false), n < W ? kScalar : W);
+    const BatchResult lanes = simulate_batch(p, p, ControllerKind::nct, traj, genes.data(), n, s, 1, W);
+    EXPECT_EQ(lanes.lanes, W);
+    for (int i = 0; i < n; ++i)
+      EXPECT_LE(std::fabs(best.runs[i].cost - lanes.runs[i].cost), kRel * lanes.runs[i].cost) << i;
+  }
+  EXPECT_EQ(batch_kernel(kLanesBest, 100, true), kScalar);
+  EXPECT_EQ(batch_kernel(2, 1, false), 2);
+  EXPECT_THROW(batch_kernel(3, 100, false), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace hexapilot::test

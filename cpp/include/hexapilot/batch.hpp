@@ -10,12 +10,23 @@ namespace hexapilot {
 
 struct BatchResult {
   std::vector<Metrics> runs;  // one per gene row
+  int lanes = 0;              // the kernel that ran them: 0 the scalar loop, else the lane width
 };
 
 // Which kernel simulate_batch uses: kLanesBest (the default) the widest SIMD lanes this CPU runs
-// (lanes.hpp), kScalar simulate one run after another, or a lane width 2, 4 or 8.
+// (lanes.hpp) where they pay, kScalar simulate one run after another, or a lane width 2, 4 or 8
+// (always the lanes).
+//
+// Where the lanes pay: a step of W lanes costs about as much whether its lanes hold runs or not
+// (measured in bench/README.md: on AVX2, W = 4, one lane step of four runs costs about 1.6 scalar
+// steps; on AVX-512, W = 8, about 2.3), so with fewer rows than W the block is mostly empty and
+// the scalar loop is faster (one row: x1.6-2.3). kLanesBest therefore takes the lanes only
+// when there are at least W rows, and the scalar loop otherwise.
 constexpr int kLanesBest = -1;
 constexpr int kScalar = 0;
+// The kernel simulate_batch runs n_rows rows on for a `lanes` argument (augmented controllers:
+// always the scalar loop). Throws std::invalid_argument for a width this CPU cannot run.
+int batch_kernel(int lanes, int n_rows, bool augmented);
 
 // genes: N rows of gene_count(kind) values, row-major. Every row is validated first
 // (InvalidParameter naming the row and the gene). threads <= 0: all hardware threads.

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 import hexapilot as hp
+from hexapilot import _core
 from hexapilot.analysis import delay_margin, linearized_gains
 from hexapilot.controllers import controller_from_genes
 from hexapilot.genes import AUGMENTED, GeneBounds, check_controller, gene_bounds
@@ -187,9 +188,11 @@ class TuningProblem:
     threads : int, optional
         Threads of simulate_batch (None: all cores). Results do not depend on it.
     lanes : int
-        simulate_batch's kernel: -1 (default) the widest SIMD lanes of this CPU, 0 the scalar
-        loop, or a lane width 2, 4 or 8 (docs/throughput.md). Costs agree to about 1e-13
-        relative, which can reorder near-ties in the GA's selection.
+        simulate_batch's kernel: -1 (default) the widest SIMD lanes of this CPU for every
+        batch, however few its rows (simulate_batch's own -1 takes the scalar loop for fewer
+        rows than lanes), so that a row's cost does not depend on the rows evaluated with it;
+        0 the scalar loop, or a lane width 2, 4 or 8 (docs/throughput.md). Costs agree to
+        about 1e-13 relative, which can reorder near-ties in the GA's selection.
     torque_limit : float, optional
         Passed to simulate_batch [N m].
     error_bound : float, optional
@@ -321,7 +324,7 @@ class TuningProblem:
             start=start,
             hold=self.hold,
             threads=self.threads,
-            lanes=self.lanes,
+            lanes=self.lanes if self.lanes != -1 else _core.simd_info()["lane_width"],
             torque_limit=self.torque_limit,
             **optional,
         )
