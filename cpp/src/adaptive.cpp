@@ -331,24 +331,30 @@ void AdaptiveState::reset(const Adaptation& ad, const Gains& gains, const Params
 namespace {
 
 // Unnormalised Gaussian memberships of x in n sets with centres -R + j spacing and standard
-// deviation width * spacing, relative to the nearest centre's (which gets 1): the firing
-// strengths are normalised afterwards, so the common factor drops out, and nothing underflows
-// near x. Evenly spaced centres make neighbouring ratios geometric: with d = (x - c_j*) / sigma
-// and delta = spacing / sigma = 1 / width, mu_{j+1} / mu_j = A q^(j - j*) above the nearest
-// centre j* and mu_{j-1} / mu_j = (q / A) q^(j* - j) below it, A = exp(d delta - delta^2 / 2),
-// q = exp(-delta^2): one exp per input instead of n. Returns the sum.
+// deviation sigma = width * spacing, relative to the nearest centre's, which is the largest and
+// gets 1 (log-sum-exp's shift: the firing strengths are normalised afterwards, so the common
+// factor drops out, and no membership can overflow or turn the normalisation into 0/0, however
+// narrow the sets). Evenly spaced centres make neighbouring ratios geometric: with
+// d = (x - c_j*) / sigma and delta = spacing / sigma = 1 / width,
+//   mu_{j*+1} / mu_j* = exp(delta d - delta^2 / 2),  mu_{j*-1} / mu_j* = exp(-delta d - delta^2 / 2),
+// each further ratio q = exp(-delta^2) times the one before. Both exponents are <= 0 in the
+// direction that has centres (|d| <= delta / 2 between the end centres, and beyond an end only
+// the inward side exists), so the ratios lie in [0, 1] and underflow only to 0. Two exps per
+// input instead of n. Returns the sum (>= 1).
 double gaussian_memberships(double x, double R, int n, double width, double q, double* mu) {
   const double spacing = 2.0 * R / (n - 1), delta = 1.0 / width;
-  long js = std::lround((x + R) / spacing);
-  js = js < 0 ? 0 : (js > n - 1 ? n - 1 : js);
-  const int j0 = static_cast<int>(js);
+  const double position = (x + R) / spacing;  // the nearest centre, clamped to the ends
+  const int j0 = !(position > 0.0) ? 0 : position >= n - 1 ? n - 1 : static_cast<int>(std::lround(position));
   const double d = (x - (-R + j0 * spacing)) / (width * spacing);
-  const double A = std::exp(d * delta - 0.5 * delta * delta);
   double sum = mu[j0] = 1.0;
-  double v = 1.0, ratio = A;
-  for (int j = j0 + 1; j < n; ++j, ratio *= q) sum += (mu[j] = v *= ratio);
-  v = 1.0, ratio = q / A;
-  for (int j = j0 - 1; j >= 0; --j, ratio *= q) sum += (mu[j] = v *= ratio);
+  if (j0 + 1 < n) {
+    double v = 1.0, ratio = std::exp(d * delta - 0.5 * delta * delta);
+    for (int j = j0 + 1; j < n; ++j, ratio *= q) sum += (mu[j] = v *= ratio);
+  }
+  if (j0 > 0) {
+    double v = 1.0, ratio = std::exp(-d * delta - 0.5 * delta * delta);
+    for (int j = j0 - 1; j >= 0; --j, ratio *= q) sum += (mu[j] = v *= ratio);
+  }
   return sum;
 }
 

@@ -386,5 +386,52 @@ TEST(Adaptation, NeuroFuzzyLearnsTheStepsLoad) {
   EXPECT_LT(late_error(out, 3.0), 1e-4);
 }
 
+TEST(Adaptation, NarrowMembershipsStayFinite) {
+  // Sets far narrower than their spacing (width 0.02 and below: at e = 0 every membership but
+  // the nearest is below the smallest double) still give normalised strengths. In the limit one
+  // rule, the nearest centres', has strength 1 (closed form): while the errors stay in one cell,
+  // f = phi of that cell and phi_dot = gamma s, so f_{k+1} = f_k + dt gamma s_k exactly.
+  const Platform model, plant = heavy(3.0);
+  const Trajectory traj = Trajectory::named("path1", model.params().home_pose);
+  LoopSettings s;
+  s.t_span = 1.0;
+  for (double width : {0.02, 0.005, 1e-4}) {
+    Adaptation ad;
+    ad.kind = Augmentation::neuro_fuzzy;
+    ad.width = width;
+    Series out;
+    const Metrics m = simulate(plant, Controller(model, Gains(), ad), traj, s, &out);
+    ASSERT_EQ(m.status, RunStatus::ok) << "width " << width;
+    ASSERT_TRUE(out.estimates.allFinite());
+    if (width > 1e-3) continue;
+    // The nearest centre of x among n = memberships centres spread over [-R, R], and how far x
+    // is from a cell boundary (in spacings).
+    const int n = ad.memberships;
+    auto cell = [n](double x, double R, double& margin) {
+      const double pos = (x + R) / (2.0 * R / (n - 1));
+      const double j = std::min(std::max(std::round(pos), 0.0), n - 1.0);
+      margin = (pos < 0.0 || pos > n - 1) ? 1.0 : 0.5 - std::fabs(pos - j);
+      return static_cast<int>(j);
+    };
+    int checked = 0;
+    for (int i = 0; i < 6; ++i)
+      for (int k = 0; k + 1 < static_cast<int>(out.t.size()); ++k) {
+        double m0, m1, m2, m3;
+        const int c0 = cell(out.e_pilot(k, i), ad.error_range[i], m0) * n +
+                       cell(out.e_pilot_dot(k, i), ad.rate_range[i], m1);
+        const int c1 = cell(out.e_pilot(k + 1, i), ad.error_range[i], m2) * n +
+                       cell(out.e_pilot_dot(k + 1, i), ad.rate_range[i], m3);
+        if (c0 != c1 || std::min(std::min(m0, m1), std::min(m2, m3)) < 1e-3) continue;
+        const double s_k = out.e_pilot_dot(k, i) + ad.lambda[i] * out.e_pilot(k, i);
+        const double expected = out.estimates(k, i) + s.dt * ad.gamma[i] * s_k;
+        if (std::fabs(expected) >= ad.compensation_limit) continue;
+        EXPECT_NEAR(out.estimates(k + 1, i), expected, 1e-12 * (1.0 + std::fabs(expected)))
+            << "axis " << i << ", sample " << k;
+        ++checked;
+      }
+    EXPECT_GT(checked, 3000) << "the closed form applied to too few samples";
+  }
+}
+
 }  // namespace
 }  // namespace hexapilot::test

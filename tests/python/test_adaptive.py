@@ -167,3 +167,52 @@ def test_one_evaluation_is_ctc_in_the_initial_state(model):
         hp.IntegralCTC(model, KV, KP),
     ):
         np.testing.assert_allclose(c.torque(*args), tau, rtol=1e-12, atol=1e-12)
+
+
+def _fuzzy_compensation_exact(res, ad, digits=40):
+    """The neuro-fuzzy compensation f (n, 6) recomputed from a run's seen errors in decimal
+    arithmetic: Gaussian memberships exp(-((x - c_j) / sigma)^2 / 2) taken as they are (no shift),
+    product rules normalised by their sum, phi updated by Euler and clipped (docs/adaptive.md)."""
+    from decimal import Decimal, localcontext
+
+    n = int(ad.memberships)
+    with localcontext() as ctx:
+        ctx.prec = digits
+        D = Decimal
+        out = np.zeros((res.t.size, 6))
+        for i in range(6):
+
+            def memberships(x, r):
+                spacing = 2 * D(float(r)) / (n - 1)
+                sigma = D(float(ad.width)) * spacing
+                return [
+                    (-(((D(float(x)) - (-D(float(r)) + j * spacing)) / sigma) ** 2) / 2).exp()
+                    for j in range(n)
+                ]
+
+            phi = [[D(0)] * n for _ in range(n)]
+            limit = D(float(ad.compensation_limit))
+            rate = D(float(res.dt)) * D(float(ad.gamma[i]))
+            for k in range(res.t.size):
+                y, yd = res.e_pilot[k, i], res.e_pilot_dot[k, i]
+                mu, nu = memberships(y, ad.error_range[i]), memberships(yd, ad.rate_range[i])
+                norm = sum(mu) * sum(nu)
+                xi = [[mu[j] * nu[m] / norm for m in range(n)] for j in range(n)]
+                out[k, i] = float(sum(xi[j][m] * phi[j][m] for j in range(n) for m in range(n)))
+                s = D(float(yd)) + D(float(ad.lambda_[i])) * D(float(y))
+                for j in range(n):
+                    for m in range(n):
+                        phi[j][m] = max(-limit, min(limit, phi[j][m] + rate * s * xi[j][m]))
+        return out
+
+
+@pytest.mark.parametrize("width", [0.02, 0.005, 0.4])
+def test_narrow_memberships_against_exact_arithmetic(model, width):
+    # Sets far narrower than their spacing: the farther memberships lie below the smallest
+    # double (exp(-1250) at width 0.02), yet the normalised strengths must be the exact ones.
+    c = hp.NeuroFuzzy(model, KV, KP, width=width, gamma=[4000.0] * 6)
+    res = hp.simulate(heavy(3.0), c, hp.trajectory("path1"), t_span=0.08)
+    assert res.ok, res.message
+    exact = _fuzzy_compensation_exact(res, c.adaptation)
+    assert np.abs(exact).max() > 1e-3  # the compensator has learned something to compare
+    np.testing.assert_allclose(res.estimates, exact, rtol=1e-9, atol=1e-12 * np.abs(exact).max())
