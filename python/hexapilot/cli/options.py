@@ -6,13 +6,11 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from hexapilot.genes import CONTROLLERS
-from hexapilot.io import CliError
-from hexapilot.scenario import builtin_scenarios, load_scenario
+from hexapilot.scenario import PilotConfig, builtin_scenarios, load_scenario
 
 __all__ = [
+    "CliError",
     "add_gains_options",
     "add_out_options",
     "add_platform_option",
@@ -22,9 +20,12 @@ __all__ = [
     "pair",
     "platform_from_arg",
     "scenario_from_args",
-    "seed_everything",
-    "write_config",
 ]
+
+
+class CliError(Exception):
+    """A user error the command line reports on stderr with exit code 2 (no traceback)."""
+
 
 # --- option helpers ----------------------------------------------------------------------------
 
@@ -98,7 +99,8 @@ def add_scenario_options(p: argparse.ArgumentParser, *, default: str | None = No
     p.add_argument(
         "--pilot",
         action="store_true",
-        help="put the scenario's pilot in the loop (default T = 0.2 s, t_lag = 0.1 s)",
+        help="put the scenario's pilot in the loop (default T = "
+        f"{PilotConfig().delay:g} s, t_lag = {PilotConfig().lag:g} s)",
     )
     p.add_argument("--no-pilot", action="store_true", help="take the pilot out of the loop")
     p.add_argument(
@@ -276,39 +278,3 @@ def _on_platform(sc, platform):
         merged.update(own)
         o[table] = merged
     return sc.with_overrides(o)
-
-
-def seed_everything(seed: int) -> None:
-    """Seed Python's and numpy's global generators (DEAP draws from ``random``).
-
-    Parameters
-    ----------
-    seed : int
-        The seed.
-    """
-    import random
-
-    random.seed(seed)
-    np.random.seed(seed % (2**32))
-
-
-def write_config(path: Path, meta: dict, sc) -> None:
-    """Write the scenario as run (every default filled in) as ``config.toml``, atomically.
-
-    Parameters
-    ----------
-    path : Path
-        The file.
-    meta : dict
-        The run's metadata (a header comment).
-    sc : Scenario
-        The scenario as run.
-    """
-    from hexapilot.io import write_atomic
-
-    head = (
-        f"# hexapilot {meta['hexapilot_version']}, command {meta['command']}, seed "
-        f"{meta['seed']}, created {meta['created']}\n# The scenario as run (all defaults "
-        "filled in); give it back with --scenario FILE.\n"
-    )
-    write_atomic(path, head + sc.to_toml())

@@ -1,4 +1,5 @@
-"""One validator per table of a scenario file, and :func:`scenario_from_dict` that runs them."""
+"""One validator per table of a scenario file, and :func:`scenario_fields` that runs them: a scenario
+dictionary (file units) to the fields of a :class:`~hexapilot.scenario.model.Scenario`."""
 
 from __future__ import annotations
 
@@ -15,9 +16,9 @@ from hexapilot.genes import (
     GENE_KINDS,
     PILOT_BOUNDS,
     admissible,
+    cueing_bounds,
     interval_text,
 )
-from hexapilot.scenario.model import Scenario, _make_platform
 from hexapilot.scenario.schema import (
     _CONTROLLER,
     _CUEING,
@@ -31,20 +32,26 @@ from hexapilot.scenario.schema import (
     _TUNING,
     BUILTIN_TRAJECTORIES,
     MAX_POPULATION,
-    OPTIMIZERS,
     CueingConfig,
     PilotConfig,
+    ScenarioError,
     TuningConfig,
     _Checker,
     _multiple_of,
     parse_genes,
     read_trajectory_csv,
 )
-from hexapilot.tuning.problem import AGGREGATES, COSTS, default_cost
+from hexapilot.simulation import LOOP_DEFAULTS
+from hexapilot.tuning.controller import COSTS, default_cost
+from hexapilot.tuning.problem import AGGREGATES
+from hexapilot.tuning.settings import OPTIMIZERS
 
 
-def scenario_from_dict(d: dict, source: str = "<dict>", base_dir: Path | None = None) -> Scenario:
-    """Validate a scenario dictionary (file units) and build a :class:`Scenario`.
+def scenario_fields(
+    d: dict, source: str = "<dict>", base_dir: Path | None = None
+) -> dict[str, Any]:
+    """Validate a scenario dictionary (file units): the fields of its
+    :class:`~hexapilot.scenario.model.Scenario`.
 
     Parameters
     ----------
@@ -100,7 +107,7 @@ def scenario_from_dict(d: dict, source: str = "<dict>", base_dir: Path | None = 
                 "pilot.delay",
                 f"the delay {pilot.delay:g} s is not shorter than t_span = {t_span:g} s",
             )
-    return Scenario(
+    return dict(
         name=name,
         description=description,
         **motion,
@@ -217,11 +224,13 @@ def _read_cueing_motion(c: _Checker, d: dict, cueing: CueingConfig, raw: dict) -
         else:
             aircraft, _, man = m.partition("/")
             spans.append(cueing.duration or MANOEUVRES[man] or AIRCRAFT[aircraft]["takeoff_s"])
-    dt = c.number("dt", d.get("dt", 1e-3), positive=True)
+    dt = c.number("dt", d.get("dt", LOOP_DEFAULTS["dt"]), positive=True)
     if dt > min(spans):
         c.fail("dt", f"the step {dt:g} s is longer than the shortest manoeuvre, {min(spans):g} s")
-    hold = c.boolean("hold", d.get("hold", True))
-    error_bound = c.number("error_bound", d.get("error_bound", 0.5), positive=True)
+    hold = c.boolean("hold", d.get("hold", LOOP_DEFAULTS["hold"]))
+    error_bound = c.number(
+        "error_bound", d.get("error_bound", LOOP_DEFAULTS["error_bound"]), positive=True
+    )
     raw.update(dt=dt, hold=hold, error_bound=error_bound)
     torque_limit = None
     if "torque_limit" in d:
@@ -240,8 +249,6 @@ def _read_cueing_motion(c: _Checker, d: dict, cueing: CueingConfig, raw: dict) -
 
 def _check_cueing_bounds(c: _Checker, cueing: CueingConfig, controller: str, dt: float) -> None:
     """[cueing.genes] and [cueing.bounds] against the documented ranges (the gene named)."""
-    from hexapilot.tuning.cueing import cueing_bounds
-
     try:
         bounds = cueing_bounds(
             cueing.genes, cueing.bounds, controller if cueing.tune_controller else None
@@ -291,13 +298,15 @@ def _read_motion(c: _Checker, d: dict, name: str, base_dir: Path | None, raw: di
         raw["trajectory"] = traj
         default_span = BUILTIN_TRAJECTORIES[traj]
     t_span = c.number("t_span", d["t_span"], positive=True) if "t_span" in d else default_span
-    dt = c.number("dt", d.get("dt", 1e-3), positive=True)
+    dt = c.number("dt", d.get("dt", LOOP_DEFAULTS["dt"]), positive=True)
     if dt > t_span:
         c.fail("dt", f"the step {dt:g} s is longer than t_span = {t_span:g} s")
     if not _multiple_of(t_span, dt):
         c.fail("dt", f"the step {dt:g} s does not divide t_span = {t_span:g} s")
-    hold = c.boolean("hold", d.get("hold", True))
-    error_bound = c.number("error_bound", d.get("error_bound", 0.5), positive=True)
+    hold = c.boolean("hold", d.get("hold", LOOP_DEFAULTS["hold"]))
+    error_bound = c.number(
+        "error_bound", d.get("error_bound", LOOP_DEFAULTS["error_bound"]), positive=True
+    )
     raw.update(t_span=t_span, dt=dt, hold=hold, error_bound=error_bound)
     torque_limit = None
     if "torque_limit" in d:
@@ -331,7 +340,7 @@ def _read_start(c: _Checker, d: dict, raw: dict) -> tuple[np.ndarray | None, np.
     c.keys("start", s, _START)
     raw["start"] = {}
     if "position" in s or "angles_deg" in s:
-        from hexapilot import Platform
+        from hexapilot._core import Platform
 
         pos, ang = _pose(c, "start", s, ("position", "angles_deg"), Platform.default().home_pose)
         start_pose = np.array(pos + list(np.radians(ang)))
@@ -345,7 +354,7 @@ def _read_start(c: _Checker, d: dict, raw: dict) -> tuple[np.ndarray | None, np.
 
 def _read_platforms(c: _Checker, d: dict, raw: dict) -> tuple[dict, dict, bool]:
     """[plant] and [model]: overlays on Platform.default(), validated now."""
-    from hexapilot import Platform
+    from hexapilot._core import Platform
 
     allowed = set(Platform.parameter_names) | {"crank_axis_angles_deg"}
     plant = dict(c.table("plant", d.get("plant", {})))
@@ -480,3 +489,22 @@ def _as_list(c: _Checker, field: str, v) -> list:
     if not isinstance(v, list):
         c.fail(field, f"must be a list of numbers, got {type(v).__name__} {v!r}")
     return v
+
+
+def _make_platform(overrides: dict, table: str, source: str):
+    """Platform.default() with a [plant] or [model] table overlaid (file units: degrees)."""
+    from hexapilot.params_io import platform_from_dict
+
+    values = {}
+    for key, value in overrides.items():
+        if key == "crank_axis_angles_deg":
+            values["crank_axis_angles"] = np.radians(np.asarray(value, float))
+        else:
+            values[key] = np.asarray(value, float) if isinstance(value, list) else value
+    try:
+        return platform_from_dict(values)
+    except (ValueError, TypeError) as exc:
+        name = getattr(exc, "parameter", None)
+        if name == "crank_axis_angles" and "crank_axis_angles_deg" in overrides:
+            name = "crank_axis_angles_deg"
+        raise ScenarioError(f"{table}.{name}" if name else table, str(exc), source) from None

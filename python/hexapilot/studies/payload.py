@@ -1,4 +1,4 @@
-"""Unknown payloads: the paper's Fig. 9 on our mechanism and the payload sweep (issue 11).
+"""Unknown payloads: the paper's Fig. 9 on our mechanism and the payload sweep (docs/adaptive.md).
 
 Compute, then render: :func:`compare_payloads` runs everything and returns a
 :class:`PayloadComparison` of numbers (with the verdicts on the paper's claims computed from
@@ -21,7 +21,6 @@ them); :func:`payload_figures` draws it; :func:`payload_table` writes the failur
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -32,7 +31,7 @@ from hexapilot.adaptive import AdaptiveCTC, IntegralCTC, NeuroFuzzy, payload_par
 from hexapilot.controllers import CTC, NCT
 from hexapilot.paper import TABLE_III_CTC as PAPER_CTC
 from hexapilot.paper import TABLE_IV_NCT as PAPER_NCT
-from hexapilot.simulation import simulate, trajectory
+from hexapilot.simulation import map_threads, simulate, trajectory
 
 __all__ = [
     "CONTROLLERS",
@@ -46,11 +45,11 @@ __all__ = [
     "payload_table",
 ]
 
-CONTROLLERS = ("ctc", "nct", "ctc_integral", "adaptive_ctc", "neuro_fuzzy")
+CONTROLLERS = ("ctc", "nct", "integral_ctc", "adaptive_ctc", "neuro_fuzzy")
 LABELS = {
     "ctc": "CTC",
     "nct": "NCT",
-    "ctc_integral": "integral CTC",
+    "integral_ctc": "integral CTC",
     "adaptive_ctc": "adaptive CTC",
     "neuro_fuzzy": "neuro-fuzzy",
 }
@@ -115,7 +114,7 @@ def _controller(name: str, model):
         return CTC(model, kv, kp)
     if name == "nct":
         return NCT.from_genes(model, PAPER_NCT["path1"])
-    if name == "ctc_integral":
+    if name == "integral_ctc":
         return IntegralCTC(model, kv, kp)
     if name == "adaptive_ctc":
         return AdaptiveCTC(model, kv, kp)
@@ -382,8 +381,7 @@ def compare_payloads(
         res = simulate(payload_plant(model, masses[i], cases[c]), ctrls[n], trajs[p])
         return late_error(res), res.status
 
-    with ThreadPoolExecutor(max_workers=max(1, int(threads))) as pool:
-        outcomes = list(pool.map(run, jobs))
+    outcomes = map_threads(run, jobs, max(1, int(threads)))
     late, status = {}, {}
     for (p, c, n, i), (err, st) in zip(jobs, outcomes):
         late.setdefault((p, c, n), np.full(masses.size, np.nan))[i] = err
