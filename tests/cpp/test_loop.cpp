@@ -1,5 +1,7 @@
 // The closed loop against the controller's own claims (Eqs. 27-33) and the pilot's (Eq. 44).
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "common.hpp"
 #include "hexapilot/batch.hpp"
@@ -476,6 +478,131 @@ TEST(ClosedLoop, ResetStartsAFreshRun) {
       EXPECT_EQ(loop.sample().tau, sample.tau);
     }
   }
+}
+
+// One case of a run stepped by hand against simulate.
+struct SteppedCase {
+  const char* name;
+  Params plant;
+  Gains gains;
+  Augmentation kind;
+  LoopSettings settings;
+  double amplitude;  // of path 1 [m] (0.1: the paper's)
+  bool fails;        // the run ends before its last sample
+};
+
+std::vector<SteppedCase> stepped_cases() {
+  std::vector<SteppedCase> cases;
+  Params heavy;
+  heavy.platform_mass = 2.4;
+  heavy.platform_com = Vec3(0.002, -0.001, 0.008);
+  LoopSettings s;
+  s.t_span = 0.6;
+  cases.push_back({"ctc, hold", Params(), ctc_gains(), Augmentation::none, s, 0.1, false});
+  LoopSettings c = s;
+  c.hold = false;
+  c.use_pilot = true;
+  c.pilot = Pilot{0.004, 0.02};
+  cases.push_back({"nct, continuous law, delayed pilot, heavy plant", heavy, nct_gains(0.8, 1.2),
+                   Augmentation::none, c, 0.1, false});
+  LoopSettings t = s;
+  t.saturate = true;
+  t.torque_limit = Vec6::Constant(2.5);
+  t.use_start = true;
+  t.start_u = Params().home_pose + Vec6::Constant(0.002);
+  t.start_u_dot = Vec6::Constant(0.01);
+  for (Augmentation kind : {Augmentation::integral, Augmentation::adaptive, Augmentation::neuro_fuzzy})
+    cases.push_back(
+        {"augmented, saturated, own start, heavy plant", heavy, ctc_gains(), kind, t, 0.1, false});
+  LoopSettings f = s;
+  f.t_span = 1.0;
+  f.error_bound = 0.01;
+  cases.push_back({"a run that fails", heavy, nct_gains(1.0, 1.0), Augmentation::none, f, 0.2, true});
+  return cases;
+}
+
+TEST(ClosedLoop, SteppingItIsSimulateBitForBit) {
+  // simulate is a loop over ClosedLoop: N steps with the trajectory's segments and the last
+  // sample give its metrics and every row of its series exactly, including a run that fails.
+  for (const SteppedCase& c : stepped_cases()) {
+    const Platform model, plant(c.plant);
+    Adaptation ad;
+    ad.kind = c.kind;
+    const Controller ctrl(model, c.gains, ad);
+    const Trajectory traj = Trajectory::named("path1", model.params().home_pose, c.amplitude);
+    const LoopSettings& s = c.settings;
+    Series series;
+    const Metrics batch = simulate(plant, ctrl, traj, s, &series);
+    const std::string what =
+        std::string(c.name) + ", augmentation " + std::to_string(static_cast<int>(c.kind));
+    ASSERT_EQ(batch.status != RunStatus::ok, c.fails) << what << ": " << status_name(batch.status);
+    ClosedLoop loop(plant, ctrl, s);
+    const int N = static_cast<int>(std::lround(s.t_span / s.dt));
+    EXPECT_EQ(loop.pose(), s.use_start ? s.start_u : plant.params().home_pose);
+    for (int k = 0; k <= N; ++k) {
+      RunStatus st;
+      if (k < N) {
+        st = loop.step(ReferenceSegment::of(traj, k * s.dt, s.dt, !s.hold));
+      } else {
+        Desired d;
+        traj.evaluate(k * s.dt, d);
+        st = loop.finish(d);
+      }
+      if (loop.samples() == k + 1) {
+        const LoopSample& x = loop.sample();
+        ASSERT_LT(k, static_cast<int>(series.t.size())) << what;
+        EXPECT_EQ(x.t, series.t[k]) << what;
+        EXPECT_EQ(x.u, series.u.row(k).transpose()) << what << ", sample " << k;
+        EXPECT_EQ(x.u_dot, series.u_dot.row(k).transpose()) << what << ", sample " << k;
+        EXPECT_EQ(x.u_ddot, series.u_ddot.row(k).transpose()) << what << ", sample " << k;
+        EXPECT_EQ(x.tau, series.tau.row(k).transpose()) << what << ", sample " << k;
+        EXPECT_EQ(x.e_seen, series.e_pilot.row(k).transpose()) << what << ", sample " << k;
+        EXPECT_EQ(x.desired.u, series.u_d.row(k).transpose()) << what << ", sample " << k;
+        for (int j = 0; j < loop.estimate_count(); ++j)
+          EXPECT_EQ(x.estimates[j], series.estimates(k, j)) << what;
+      }
+      if (st != RunStatus::ok) break;
+    }
+    const Metrics m = loop.metrics();
+    EXPECT_EQ(m.status, batch.status) << what;
+    EXPECT_EQ(m.samples, batch.samples) << what;
+    EXPECT_EQ(m.samples, static_cast<int>(series.t.size())) << what;
+    EXPECT_EQ(m.failure_time, batch.failure_time) << what;
+    EXPECT_EQ(m.cost, batch.cost) << what;
+    EXPECT_EQ(m.max_error, batch.max_error) << what;
+    EXPECT_EQ(m.rms_error, batch.rms_error) << what;
+    EXPECT_EQ(m.torque_squared, batch.torque_squared) << what;
+    EXPECT_EQ(loop.estimate_count(), estimate_count(c.kind)) << what;
+  }
+}
+
+TEST(ClosedLoop, ItRunsOnASnapshotOfItsInputs) {
+  // The plant, the controller and the settings are copied at construction: changing them
+  // afterwards (another payload, other gains, another dt) does not reach a run in progress.
+  const Trajectory traj = Trajectory::named("path1", Params().home_pose);
+  Platform plant, model;
+  Gains g = nct_gains(0.9, 1.1);
+  Controller ctrl(model, g);
+  LoopSettings s;
+  s.t_span = 0.3;
+  const Metrics expected = simulate(plant, ctrl, traj, s);
+  ClosedLoop loop(plant, ctrl, s);
+  Params heavier = plant.params();
+  heavier.platform_mass *= 3.0;
+  plant.set_params(heavier);
+  model.set_params(heavier);
+  g.kp *= 2.0;
+  ctrl = Controller(model, g);
+  s.dt = 2e-3;
+  s.hold = false;
+  const int N = 300;
+  for (int k = 0; k < N; ++k)
+    ASSERT_EQ(loop.step(ReferenceSegment::of(traj, k * 1e-3, 1e-3, false)), RunStatus::ok);
+  Desired d;
+  traj.evaluate(N * 1e-3, d);
+  ASSERT_EQ(loop.finish(d), RunStatus::ok);
+  EXPECT_EQ(loop.metrics().cost, expected.cost);
+  EXPECT_EQ(loop.metrics().torque_squared, expected.torque_squared);
 }
 
 TEST(ClosedLoop, BadSettingsAndStatesAreRefused) {
