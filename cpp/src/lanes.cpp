@@ -161,13 +161,19 @@ class alignas(64) Worker final : public LaneHost {
   }
 
   // Each lane's reference over its step, evaluated where simulate evaluates it (nothing is
-  // stored per sample: the memory of a batch does not grow with its length).
+  // stored per sample: the memory of a batch does not grow with its length). Lanes at the same
+  // sample (all of them, until a run ends early) share one evaluation.
   void prepare() {
+    int evaluated = -1;  // the sample whose segment r holds
+    ReferenceSegment r;
     for (int l = 0; l < W_; ++l) {
       if (row_[l] < 0) continue;
       const int k = k_[l];
       b_.last[l] = k == N_;
-      const ReferenceSegment r = ReferenceSegment::of(traj_, k * s_.dt, s_.dt, !s_.hold && k < N_);
+      if (k != evaluated) {
+        r = ReferenceSegment::of(traj_, k * s_.dt, s_.dt, !s_.hold && k < N_);
+        evaluated = k;
+      }
       const Desired* d[3] = {&r.start, &r.middle, &r.end};
       for (int w = 0; w < 3; ++w)
         for (int i = 0; i < 6; ++i) {

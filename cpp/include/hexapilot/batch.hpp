@@ -18,9 +18,9 @@ struct BatchResult {
 // (always the lanes).
 //
 // Where the lanes pay: a step of W lanes costs about as much whether its lanes hold runs or not
-// (measured in bench/README.md: on AVX2, W = 4, one lane step of four runs costs about 1.6 scalar
+// (measured in bench/README.md: on AVX2, W = 4, one lane step of four runs costs about 1.8 scalar
 // steps; on AVX-512, W = 8, about 2.3), so with fewer rows than W the block is mostly empty and
-// the scalar loop is faster (one row: x1.6-2.3). kLanesBest therefore takes the lanes only
+// the scalar loop is faster (one row: about x2 on AVX2). kLanesBest therefore takes the lanes only
 // when there are at least W rows, and the scalar loop otherwise.
 constexpr int kLanesBest = -1;
 constexpr int kScalar = 0;
