@@ -1,9 +1,8 @@
 // The motion computer's pipeline (motion_pipeline.hpp) against the offline route: its closed loop
-// stepped one tick at a time on a washout's reference equals simulate() (loop.cpp) on the same
-// reference as a sampled trajectory, sample by sample (poses, rates, torques, crank angles); the
-// pipeline's cue() equals run_washout over the same samples; a plant started away from home
-// equals simulate() started there (use_start). Each route is the project's other implementation,
-// written apart: a difference would show in the last bits.
+// stepped one tick at a time on a washout's reference (ClosedLoop, ReferenceSegment::held) equals
+// simulate() on the same reference as a sampled trajectory, sample by sample (poses, rates,
+// torques, crank angles), from home and from a start away from it (use_start); the pipeline's
+// cue() equals run_washout over the same samples.
 #include <cmath>
 #include <vector>
 
