@@ -98,12 +98,11 @@ rot_frequency, rot_damping : (3,) [rad/s], [-], > 0
         name, [member](const WashoutParams& w) { return vec3(w.*member); },
         [member, name](WashoutParams& w, const py::object& value) {
           const Vec3 old = w.*member;
-          Vec3 v;
-          try {
-            v = Vec3::Constant(py::cast<double>(value));
-          } catch (const py::cast_error&) {
-            v = as_vector<3>(value, (std::string("washout.") + name).c_str());
-          }
+          const std::string field = std::string("washout.") + name;
+          // A number stands for the three axes; anything else must be three numbers.
+          const bool number = PyNumber_Check(value.ptr()) && !py::isinstance<py::str>(value) &&
+                              !(py::isinstance<py::array>(value) && py::reinterpret_borrow<py::array>(value).ndim() > 0);
+          const Vec3 v = number ? Vec3::Constant(as_number(value, field)) : as_vector<3>(value, field.c_str());
           w.*member = v;
           try {
             validate_washout(w);
@@ -116,7 +115,8 @@ rot_frequency, rot_damping : (3,) [rad/s], [-], > 0
   auto scalar_field = [&cls](const char* name, double WashoutParams::*member) {
     cls.def_property(
         name, [member](const WashoutParams& w) { return w.*member; },
-        [member](WashoutParams& w, double value) {
+        [member, name](WashoutParams& w, const py::object& v) {
+          const double value = as_number(v, std::string("washout.") + name);
           const double old = w.*member;
           w.*member = value;
           try {
@@ -190,7 +190,16 @@ rot_frequency, rot_damping : (3,) [rad/s], [-], > 0
             washout_to_vector(w, v.data());
             return py::make_tuple(v);
           },
-          [](const py::tuple& t) { return washout_from_vector(py::cast<std::vector<double>>(t[0]).data()); }))
+          [](const py::tuple& t) {
+            // A pickle is input like any other: its length and every value are checked.
+            if (t.size() != 1)
+              throw py::value_error("ClassicalWashout state: expected a 1-tuple (the parameter vector), got " +
+                                    std::to_string(t.size()) + " items");
+            auto a = as_array(t[0], "ClassicalWashout state", {kWashoutParameters});
+            WashoutParams w = washout_from_vector(a.data());
+            check(w);
+            return w;
+          }))
       .def("__repr__", [](const WashoutParams& w) {
         double v[kWashoutParameters];
         washout_to_vector(w, v);
@@ -203,8 +212,9 @@ rot_frequency, rot_damping : (3,) [rad/s], [-], > 0
 
   m.def(
       "_washout",
-      [](const WashoutParams& w, const py::object& home, double gravity, double dt, const py::object& force,
+      [](const WashoutParams& washout, const py::object& home, double gravity, double dt, const py::object& force,
          const py::object& rate) {
+        const WashoutParams w = washout;  // a snapshot: the run reads it without the GIL
         const Vec6 h = as_vector<6>(home, "home");
         auto f = rows3(force, "specific_force");
         auto r = rows3(rate, "angular_velocity");

@@ -30,17 +30,7 @@ py::array vec(const Vec6& v) {
 
 // LoopSettings from the keyword arguments shared by simulate and simulate_batch.
 // A real number, or TypeError naming the argument (bool is not a number here).
-double number(const py::handle& v, const char* name) {
-  if (py::isinstance<py::bool_>(v) || !PyNumber_Check(v.ptr()) || py::isinstance<py::str>(v))
-    throw py::type_error(std::string(name) + " must be a number, got " +
-                         std::string(py::str(py::type::of(v).attr("__name__"))));
-  try {
-    return py::cast<double>(v);
-  } catch (const py::cast_error&) {
-    throw py::type_error(std::string(name) + " must be a real number, got " +
-                         std::string(py::str(py::type::of(v).attr("__name__"))));
-  }
-}
+double number(const py::handle& v, const char* name) { return as_number(v, name); }
 
 LoopSettings settings_from(const Platform& plant, const Trajectory& traj, const py::object& t_span,
                            const py::object& dt, const py::object& pilot, const py::object& start, bool hold,
@@ -127,8 +117,8 @@ void init_loop(py::module_& m) {
 The pilot block H_e(s) = exp(-T s) / (t_lag s + 1) (Eq. 44) between the real error and the
 error the controller sees. delay = T [s] (a whole number of steps of the run's dt), lag = t_lag [s].
 Defaults T = 0.2 s, t_lag = 0.1 s (docs/mechanism.md). See docs/pilot.md for the discretisation.)doc")
-      .def(py::init([](double delay, double lag) {
-             const Pilot pilot{delay, lag};
+      .def(py::init([](const py::object& delay, const py::object& lag) {
+             const Pilot pilot{as_number(delay, "delay"), as_number(lag, "lag")};
              validate_pilot(pilot);  // std::invalid_argument -> ValueError
              return pilot;
            }),
@@ -190,8 +180,9 @@ Defaults T = 0.2 s, t_lag = 0.1 s (docs/mechanism.md). See docs/pilot.md for the
       .def("__repr__", [](const Trajectory& t) { return "Trajectory('" + t.name() + "')"; });
   m.def(
       "trajectory",
-      [](const std::string& name, const py::object& amplitude, const py::object& frequency,
+      [](const py::object& name_obj, const py::object& amplitude, const py::object& frequency,
          const py::object& home) {
+        const std::string name = as_name(name_obj, "name");
         const Vec6 h = home.is_none() ? preset("prototype").params.home_pose : as_vector<6>(home, "home");
         std::optional<double> a, w;
         if (!amplitude.is_none()) a = number(amplitude, "amplitude");

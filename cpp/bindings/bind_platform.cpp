@@ -98,16 +98,11 @@ Limits limits_from(const Limits& base, const py::handle& values) {
     if (!py::isinstance<py::str>(key)) throw py::type_error("limit names must be strings");
     const std::string name = py::cast<std::string>(key);
     double& field = limit_field(l, name);
-    double x;
     try {
-      if (py::isinstance<py::bool_>(value)) throw py::cast_error();
-      x = py::cast<double>(value);
-    } catch (const py::cast_error&) {
-      raise_parameter("platform limit 'limits." + name + "' must be a number, got " +
-                          std::string(py::str(py::type::of(value).attr("__name__"))),
-                      "limits." + name);
+      field = as_number(value, "limits." + name);
+    } catch (const py::type_error& e) {
+      raise_parameter(std::string("platform limit ") + e.what(), "limits." + name);
     }
-    field = x;
   }
   return l;
 }
@@ -201,12 +196,7 @@ py::dict to_dict(const Platform& p) {
 }
 
 double as_scalar(const py::handle& v, const char* name) {
-  double x;
-  try {
-    x = py::cast<double>(v);
-  } catch (const py::cast_error&) {
-    throw py::type_error(std::string(name) + " must be a number");
-  }
+  const double x = as_number(v, name);
   if (!std::isfinite(x)) throw py::value_error(std::string(name) + " must be finite");
   return x;
 }
@@ -355,7 +345,8 @@ its limits) first and leaves the Platform unchanged if the new value is rejected
 assign a whole new array to change them. Units are SI (m, kg, s, rad).)doc");
   cls.def(py::init<>(), "The \"prototype\" preset.")
       .def_static(
-          "preset", [](const std::string& name) { return Platform(preset_or_raise(name)); }, py::arg("name"),
+          "preset", [](const py::object& name) { return Platform(preset_or_raise(as_name(name, "name"))); },
+          py::arg("name"),
           R"doc(
 A named platform (docs/mechanism.md, "Presets").
 
@@ -703,7 +694,7 @@ Raises
 ------
 ParameterError
     For an unknown name (``.parameter`` is "preset").)doc")
-      .def(py::init([](const std::string& name) { return preset_or_raise(name); }), py::arg("name"))
+      .def(py::init([](const py::object& name) { return preset_or_raise(as_name(name, "name")); }), py::arg("name"))
       .def_readonly("name", &Preset::name)
       .def_property_readonly("washout", [](const Preset& r) { return WashoutParams(r.washout); })
       .def_property_readonly(

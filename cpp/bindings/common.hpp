@@ -28,7 +28,14 @@ Errors& errors();
 // ParameterError for a refused parameter set, with .parameter (may be "").
 [[noreturn]] void raise_parameter(const std::string& message, const std::string& parameter);
 
-// A float64 numpy array (C order, any shape) from any array-like of numbers, or TypeError naming `name`.
+// A real number (int or float, never a bool or a string), or TypeError naming `name`.
+double as_number(const py::handle& v, const std::string& name);
+
+// A preset's name (a str), or TypeError naming `name`.
+std::string as_name(const py::handle& v, const std::string& name);
+
+// A float64 numpy array (C order, any shape) from any array-like of numbers (booleans refused),
+// or TypeError naming `name`.
 py::array_t<double> as_array_any(const py::handle& obj, const char* name);
 
 // A float64 numpy array of the given shape from any array-like, or TypeError / ValueError that

@@ -24,13 +24,37 @@ void raise_parameter(const std::string& message, const std::string& parameter) {
   throw py::error_already_set();
 }
 
+double as_number(const py::handle& v, const std::string& name) {
+  if (py::isinstance<py::bool_>(v) || py::isinstance(v, py::module_::import("numpy").attr("bool_")) ||
+      !PyNumber_Check(v.ptr()) || py::isinstance<py::str>(v))
+    throw py::type_error(name + " must be a number, got " + std::string(py::str(py::type::of(v).attr("__name__"))));
+  // An array is not a number, not even one of one element (it would stand for any shape).
+  if (py::isinstance<py::array>(v) && py::reinterpret_borrow<py::array>(v).ndim() > 0)
+    throw py::type_error(name + " must be a number, got an array of shape " +
+                         std::string(py::str(v.attr("shape"))));
+  try {
+    return py::cast<double>(v);
+  } catch (const py::cast_error&) {
+    throw py::type_error(name + " must be a real number, got " +
+                         std::string(py::str(py::type::of(v).attr("__name__"))));
+  }
+}
+
+std::string as_name(const py::handle& v, const std::string& name) {
+  if (!py::isinstance<py::str>(v))
+    throw py::type_error(name + " must be a str, got " + std::string(py::str(py::type::of(v).attr("__name__"))));
+  return py::cast<std::string>(v);
+}
+
 py::array_t<double> as_array_any(const py::handle& obj, const char* name) {
   py::array arr;
   try {
     arr = py::array::ensure(obj, py::array::forcecast);
   } catch (...) {}
+  if (arr && arr.dtype().kind() == 'b')
+    throw py::type_error(std::string(name) + " must be an array of numbers, got booleans");
   if (!arr || !(py::isinstance<py::array_t<double>>(arr) || arr.dtype().kind() == 'f' ||
-                arr.dtype().kind() == 'i' || arr.dtype().kind() == 'u' || arr.dtype().kind() == 'b'))
+                arr.dtype().kind() == 'i' || arr.dtype().kind() == 'u'))
     throw py::type_error(std::string(name) + " must be an array of numbers, got " +
                          std::string(py::str(py::type::of(obj).attr("__name__"))));
   return py::array_t<double, py::array::c_style | py::array::forcecast>(arr);

@@ -51,6 +51,13 @@ def _adaptation(kind: str, **fields) -> _core.Adaptation:
     return ad
 
 
+def _count(value, name: str) -> int:
+    """A whole number (not a bool, not 2.9), else TypeError naming ``name``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name} must be a whole number, got {type(value).__name__} {value!r}")
+    return int(value)
+
+
 class _Augmented(_core.Controller):
     def __repr__(self) -> str:
         return f"{type(self).__name__}(genes={np.round(self.genes, 4).tolist()})"
@@ -252,7 +259,7 @@ class NeuroFuzzy(_Augmented):
             "neuro_fuzzy",
             gamma=gamma,
             lambda_=lambda_,
-            memberships=int(memberships),
+            memberships=_count(memberships, "memberships"),
             width=width,
             error_range=error_range,
             rate_range=rate_range,

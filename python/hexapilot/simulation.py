@@ -300,10 +300,13 @@ def _batch(
     genes = np.asarray(genes, dtype=float)
     if genes.ndim == 1:
         genes = genes[None, :]
-    if threads is None:
-        threads = 0
-    elif int(threads) < 1:
-        raise ValueError(f"threads must be >= 1, got {threads}")
+    threads = 0 if threads is None else check_threads(threads)
+    lanes = _whole(lanes, "lanes")
+    if lanes < -1:  # a width the CPU does not run is the core's refusal, naming it
+        raise ValueError(
+            f"lanes must be -1 (the widest this CPU runs), 0 (the scalar loop) or a lane width "
+            f"(_core.simd_info()), got {lanes}"
+        )
     return _core._simulate_batch(
         plant,
         model,
@@ -315,11 +318,11 @@ def _batch(
         pilot,
         start,
         hold,
-        int(threads),
+        threads,
         torque_limit,
         error_bound,
         weights,
-        lanes=int(lanes),
+        lanes=lanes,
     )
 
 
@@ -441,6 +444,31 @@ def simulate_batch_metrics(
     return d
 
 
+def _whole(value, name: str) -> int:
+    """``value`` as an int if it is a whole number (not a bool), else TypeError naming it."""
+    ok = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if not ok:
+        raise TypeError(f"{name} must be a whole number, got {type(value).__name__} {value!r}")
+    return int(value)
+
+
+def check_threads(threads, name: str = "threads") -> int:
+    """A worker-thread count: a whole number >= 1 (not a bool, not 2.5), else an error naming
+    ``name``.
+
+    Parameters
+    ----------
+    threads : int
+        The count.
+    name : str
+        What to call it in the message.
+    """
+    n = _whole(threads, name)
+    if n < 1:
+        raise ValueError(f"{name} must be >= 1, got {threads}")
+    return n
+
+
 def map_threads(fn: Callable[[Any], Any], jobs: Iterable[Any], threads: int | None = None) -> list:
     """``[fn(job) for job in jobs]`` on a pool of Python threads, in the jobs' order: the one
     thread pool of the package's Python side, for work whose heavy part is C++ that releases
@@ -456,9 +484,7 @@ def map_threads(fn: Callable[[Any], Any], jobs: Iterable[Any], threads: int | No
         Worker threads (None: one per core); results do not depend on it.
     """
     jobs = list(jobs)
-    workers = int(threads) if threads is not None else (os.cpu_count() or 1)
-    if workers < 1:
-        raise ValueError(f"threads must be >= 1, got {threads}")
+    workers = check_threads(threads) if threads is not None else (os.cpu_count() or 1)
     if workers == 1 or len(jobs) <= 1:
         return [fn(job) for job in jobs]
     with ThreadPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
