@@ -301,7 +301,7 @@ def _constraints_actuators_keyframe(q0: np.ndarray) -> list[str]:
 
 
 def write_mjcf(platform, path: str | os.PathLike, **options) -> Path:
-    """Write :func:`to_mjcf` of ``platform`` to a file.
+    """Write :func:`to_mjcf` of ``platform`` to a file, atomically (:func:`hexapilot.io.write_atomic`).
 
     Parameters
     ----------
@@ -317,10 +317,9 @@ def write_mjcf(platform, path: str | os.PathLike, **options) -> Path:
     pathlib.Path
         The path written.
     """
-    path = Path(path)
-    text = to_mjcf(platform, **options)
-    path.write_text(text, encoding="utf-8")
-    return path
+    from hexapilot.io import write_atomic
+
+    return write_atomic(Path(path), to_mjcf(platform, **options))
 
 
 # ------------------------------------------------------------------------------------------

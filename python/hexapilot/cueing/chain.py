@@ -15,6 +15,17 @@ from hexapilot.cueing.motion import AircraftMotion
 from hexapilot.cueing.perception import perceive
 from hexapilot.simulation import LOOP_DEFAULTS, simulate
 
+#: The washout's angles and angular rates [rad, rad/s], by their flat names
+#: (``ClassicalWashout.parameter_names``): the command line takes them and reports show them in
+#: degrees and deg/s (docs/cli.md); everything else is SI everywhere.
+ANGLE_PARAMETERS = {
+    "tilt_limit": "deg",
+    "tilt_rate_limit": "deg/s",
+    "rate_limit_roll": "deg/s",
+    "rate_limit_pitch": "deg/s",
+    "rate_limit_yaw": "deg/s",
+}
+
 
 def default_controller(platform):
     """The cueing's controller on ``platform``: its preset's (:class:`~hexapilot.Preset`).
@@ -94,6 +105,138 @@ def workspace_ranges(platform, tol: float = 1e-4) -> np.ndarray:
                 lo, hi = (m, hi) if reachable(u) else (lo, m)
             out[i, j] = sign * lo
     return out
+
+
+#: What one sample costs through the whole chain: the peak resident memory of :func:`cue`
+#: measured over 1e5 and 4e5 samples was 1.43 kB a sample (resampled motion, washout, loop
+#: series, head motion, both perceptions, the result); docs/cueing.md, "Memory".
+CHAIN_BYTES_PER_SAMPLE = 1500
+#: The most samples one run of the chain takes (2 GiB of it), refused before anything is
+#: computed: 24 minutes at 1 kHz.
+MAX_CHAIN_SAMPLES = 2 * 1024**3 // CHAIN_BYTES_PER_SAMPLE
+
+
+def _of_type(value, kind, name: str = "platform"):
+    if not isinstance(value, kind):
+        raise TypeError(f"{name} must be a {kind.__name__}, got {type(value).__name__}")
+    return value
+
+
+def check_step(dt, name: str = "dt") -> float:
+    """``dt`` as a float, or ValueError naming ``name`` unless finite and > 0.
+
+    Parameters
+    ----------
+    dt : float
+        The step [s].
+    name : str
+        What to call it in the message (an option's name at the command line).
+    """
+    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating, np.integer)):
+        raise TypeError(f"{name} must be a number of seconds, got {type(dt).__name__}")
+    if not (np.isfinite(dt) and dt > 0.0):
+        raise ValueError(f"{name} must be > 0 s, got {dt}")
+    return float(dt)
+
+
+def chain_samples(duration: float, dt: float) -> int:
+    """Samples of a run of the chain over ``duration`` at ``dt`` (those of
+    :meth:`AircraftMotion.resample`).
+
+    Parameters
+    ----------
+    duration : float
+        The motion's length [s].
+    dt : float
+        The step [s].
+    """
+    return int(np.floor(duration / dt + 1e-9)) + 1
+
+
+def check_chain_samples(duration: float, dt: float, dt_name: str = "dt") -> int:
+    """The run's sample count, or ValueError (before anything is computed) above
+    :data:`MAX_CHAIN_SAMPLES`, naming ``dt_name`` and the step that would do.
+
+    Parameters
+    ----------
+    duration : float
+        The motion's length [s].
+    dt : float
+        The step [s].
+    dt_name : str
+        What to call the step in the message (``"--dt"`` at the command line).
+    """
+    n = chain_samples(duration, dt)
+    if n > MAX_CHAIN_SAMPLES:
+        raise ValueError(
+            f"{dt_name} = {dt:g} s over a {duration:g} s motion is {n:,} samples, about "
+            f"{n * CHAIN_BYTES_PER_SAMPLE / 2**30:.3g} GiB through the cueing chain; at most "
+            f"{MAX_CHAIN_SAMPLES:,} (2 GiB): take {dt_name} of at least "
+            f"{duration / (MAX_CHAIN_SAMPLES - 1):.3g} s or a shorter motion"
+        )
+    return n
+
+
+def check_run(motion: AircraftMotion, washout, dt, dt_name: str = "dt") -> float:
+    """What the chain would refuse of a run, refused before anything is computed: the step
+    (:func:`check_step`), the sample count (:func:`check_chain_samples`) and a step longer than
+    the washout's tilt servo time. Returns the step as a float.
+
+    Parameters
+    ----------
+    motion : AircraftMotion
+        The aircraft's motion.
+    washout : ClassicalWashout
+        The washout.
+    dt : float
+        The step [s].
+    dt_name : str
+        What to call the step in the messages (``"--dt"`` at the command line).
+    """
+    dt = check_step(dt, dt_name)
+    check_chain_samples(motion.duration, dt, dt_name)
+    if dt > washout.tilt_servo_time:
+        raise ValueError(
+            f"{dt_name} = {dt:g} s is longer than the washout's tilt_servo_time, "
+            f"{washout.tilt_servo_time:g} s (the tilt servo needs 1/k_r >= dt)"
+        )
+    return dt
+
+
+def check_head(head) -> np.ndarray:
+    """The head point as a finite (3,) array [m], or ValueError naming ``head``.
+
+    Parameters
+    ----------
+    head : array_like (3,)
+        The head point in the platform's frame [m].
+    """
+    h = np.array(head, dtype=float)
+    if h.shape != (3,) or not np.all(np.isfinite(h)):
+        raise ValueError(f"head must be 3 finite numbers [m], got {head!r}")
+    return h
+
+
+def check_ranges(ranges) -> np.ndarray:
+    """Workspace ranges as a (6, 2) array with lower < 0 < upper per axis, or ValueError naming
+    the axis.
+
+    Parameters
+    ----------
+    ranges : array_like (6, 2)
+        [lower, upper] per pose axis [m, rad] (:func:`workspace_ranges`).
+    """
+    r = np.array(ranges, dtype=float)
+    if r.shape != (6, 2):
+        raise ValueError(
+            f"ranges must have shape (6, 2) (lower, upper per pose axis), got {r.shape}"
+        )
+    for axis, (lo, hi) in zip(POSE_AXES, r):
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo < 0.0 < hi):
+            raise ValueError(
+                f"ranges: the {axis} range must be finite with lower < 0 < upper, got [{lo}, {hi}]"
+            )
+    return r
 
 
 @dataclass
@@ -380,14 +523,22 @@ def cue(
     """
     if not isinstance(motion, AircraftMotion):
         raise TypeError(f"motion must be an AircraftMotion, got {type(motion).__name__}")
-    platform = _core.Platform() if platform is None else platform
-    washout = default_washout(platform) if washout is None else washout
-    controller = default_controller(platform) if controller is None else controller
-    if not (np.isfinite(dt) and dt > 0.0):
-        raise ValueError(f"dt must be > 0 s, got {dt}")
-    head = DEFAULT_HEAD if head is None else head
-    home = np.asarray(platform.home_pose, dtype=float)
-    ranges = workspace_ranges(platform) if ranges is None else np.asarray(ranges, dtype=float)
+    # Snapshots: another thread may change the platform or the washout while this runs.
+    platform = _core.Platform() if platform is None else _of_type(platform, _core.Platform).copy()
+    washout = (
+        default_washout(platform)
+        if washout is None
+        else _of_type(washout, _core.ClassicalWashout, "washout").copy()
+    )
+    controller = (
+        default_controller(platform)
+        if controller is None
+        else _of_type(controller, _core.Controller, "controller")
+    )
+    dt = check_run(motion, washout, dt)
+    head = check_head(DEFAULT_HEAD if head is None else head)
+    home = platform.home_pose.copy()
+    ranges = workspace_ranges(platform) if ranges is None else check_ranges(ranges)
 
     # The aircraft's side, the washout (C++), then the loop (C++) on its sampled reference, from
     # rest at u_d(0), the motion at the head and both perceptions.

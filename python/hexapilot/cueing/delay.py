@@ -22,7 +22,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hexapilot import _core
-from hexapilot.cueing.chain import cue, default_controller, default_washout
+from hexapilot.cueing.chain import (
+    check_chain_samples,
+    check_step,
+    cue,
+    default_controller,
+    default_washout,
+)
 from hexapilot.cueing.head import head_motion
 from hexapilot.cueing.motion import AircraftMotion
 from hexapilot.cueing.omct import DEFAULT_AMPLITUDES, TESTS
@@ -59,7 +65,9 @@ class DelayAxis:
     threshold : float
         ``fraction`` of the commanded response's peak [m/s^2 or rad/s].
     status : str
-        The run's status ("ok", or the loop's failure).
+        The run's status ("ok", or the loop's failure), or "no_response" when the washout's
+        command does not move on this axis (a zero scale): no delay is measured, and the worst
+        delay is then inf.
     """
 
     test: str
@@ -105,6 +113,33 @@ def _first_crossing(t, y, threshold, t0):
     return float(t[k[0]] - t0) if k.size else float("nan")
 
 
+def check_amplitudes(amplitudes) -> dict:
+    """The step amplitudes over :data:`~hexapilot.cueing.omct.DEFAULT_AMPLITUDES`: only the keys
+    "rotation" [rad/s] and "translation" [m/s^2], each a finite number > 0; else ValueError
+    (TypeError for a value that is not a number) naming it. A zero step would "pass" every
+    Part 60 limit without measuring anything.
+
+    Parameters
+    ----------
+    amplitudes : mapping or None
+        {"rotation": rad/s, "translation": m/s^2}, either or both.
+    """
+    amps = dict(DEFAULT_AMPLITUDES)
+    given = dict(amplitudes or {})
+    unknown = sorted(set(given) - set(DEFAULT_AMPLITUDES))
+    if unknown:
+        raise ValueError(
+            f"amplitudes: unknown key(s) {unknown}; expected {sorted(DEFAULT_AMPLITUDES)}"
+        )
+    for key, a in given.items():
+        if isinstance(a, bool) or not isinstance(a, (int, float, np.integer, np.floating)):
+            raise TypeError(f"amplitudes[{key!r}] must be a number, got {type(a).__name__}")
+        if not (np.isfinite(a) and a > 0):
+            raise ValueError(f"amplitudes[{key!r}] must be > 0, got {a}")
+        amps[key] = float(a)
+    return amps
+
+
 def transport_delay(
     platform=None,
     washout=None,
@@ -128,7 +163,7 @@ def transport_delay(
         Default :func:`~hexapilot.cueing.default_controller`.
     amplitudes : mapping, optional
         {"rotation": rad/s, "translation": m/s^2} over the OMCT's
-        :data:`~hexapilot.cueing.omct.DEFAULT_AMPLITUDES`.
+        :data:`~hexapilot.cueing.omct.DEFAULT_AMPLITUDES` (:func:`check_amplitudes`).
     dt : float
         Step of the washout and loop [s]: the resolution of the delay.
     step_time : float
@@ -146,15 +181,14 @@ def transport_delay(
     """
     if not (0.0 < fraction < 1.0):
         raise ValueError(f"fraction must be in (0, 1), got {fraction}")
-    if not (np.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt must be > 0 s, got {dt}")
+    dt = check_step(dt)
     if not (0.0 < step_time < duration):
         raise ValueError(f"need 0 < step_time < duration, got {step_time} and {duration} s")
-    platform = _core.Platform() if platform is None else platform
-    washout = default_washout(platform) if washout is None else washout
+    check_chain_samples(duration, dt)  # before the inputs are allocated
+    amps = check_amplitudes(amplitudes)
+    platform = _core.Platform() if platform is None else platform.copy()  # a snapshot
+    washout = default_washout(platform) if washout is None else washout.copy()
     controller = default_controller(platform) if controller is None else controller
-    amps = dict(DEFAULT_AMPLITUDES)
-    amps.update(amplitudes or {})
     n = round(duration / dt) + 1
     t = np.arange(n) * dt
     on = t >= step_time - 0.5 * dt
@@ -184,6 +218,9 @@ def transport_delay(
         cmd = np.hstack([cf, cw])[:, test.output_channel]
         out, cmd = out - out[0], cmd - cmd[0]
         threshold = fraction * float(np.abs(cmd).max())
+        if not threshold > 0.0:  # the washout passes nothing of this step: nothing to time
+            axes.append(DelayAxis(test.name, a, float("nan"), float("nan"), 0.0, "no_response"))
+            continue
         axes.append(
             DelayAxis(
                 test.name,

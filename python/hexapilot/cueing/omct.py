@@ -22,6 +22,7 @@ import numpy as np
 
 from hexapilot import _core
 from hexapilot.cueing.chain import (
+    MAX_CHAIN_SAMPLES,
     cue,
     default_controller,
     default_washout,
@@ -234,6 +235,122 @@ class OmctResult:
 
 #: Default step: this many samples a period, within 1-5 ms.
 SAMPLES_PER_PERIOD = 2500
+#: The defaults of a point's settling and fit (:func:`omct_point`, :func:`run_omct`).
+SETTLE_PERIODS = 1.0
+SETTLE_TIME = 10.0  # [s]
+FIT_PERIODS = 2
+
+#: The fewest samples a period may have: at 2 a period (the step's Nyquist frequency) a sine
+#: aliases; 8 keep the fit's four regressors well apart.
+MIN_SAMPLES_PER_PERIOD = 8
+
+
+def _number(value, name: str, *, lower: float, inclusive: bool = True) -> float:
+    """A finite float >= (or >) lower, else TypeError / ValueError naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a number, got {type(value).__name__} {value!r}")
+    x = float(value)
+    if not np.isfinite(x) or x < lower or (x == lower and not inclusive):
+        raise ValueError(f"{name} must be {'>=' if inclusive else '>'} {lower:g}, got {value}")
+    return x
+
+
+def point_samples(
+    omega: float, dt: float | None, settle_periods: float, settle_time: float, fit_periods: int
+) -> tuple[float, float, float, int]:
+    """(step, fit start, duration [s], samples) of one OMCT point.
+
+    Parameters
+    ----------
+    omega : float
+        Frequency [rad/s].
+    dt, settle_periods, settle_time, fit_periods
+        As :func:`omct_point`.
+    """
+    step = _step_for(omega, dt)
+    period = 2 * np.pi / omega
+    fit_start = max(settle_periods * period, settle_time)
+    duration = fit_start + fit_periods * period
+    return step, fit_start, duration, int(np.ceil(duration / step)) + 1
+
+
+def check_omct(
+    tests,
+    frequencies,
+    dt: float | None,
+    settle_periods: float,
+    settle_time: float,
+    fit_periods: int,
+    names: dict | None = None,
+) -> tuple[list[OmctTest], tuple[float, ...]]:
+    """Every setting of an OMCT checked before any point runs: ValueError (TypeError for a value
+    that is not a number) naming the setting, in ``names``' terms (a command line's options).
+
+    Refused: an unknown or repeated test, a frequency that is not > 0 or is repeated, a step
+    with fewer than :data:`MIN_SAMPLES_PER_PERIOD` samples in a period at some frequency (above
+    a quarter of its Nyquist frequency), a point that would take more than the cueing chain's
+    :data:`~hexapilot.cueing.chain.MAX_CHAIN_SAMPLES`, negative or non-finite settle periods or
+    time, and fit periods that are not a whole number >= 1.
+
+    Parameters
+    ----------
+    tests : sequence of str or OmctTest, or None
+        Default all ten.
+    frequencies : sequence of float, or None
+        [rad/s]; default :data:`FREQUENCIES`.
+    dt, settle_periods, settle_time, fit_periods
+        As :func:`omct_point`.
+    names : dict, optional
+        What to call each setting (keys "tests", "frequencies", "dt", "settle_periods",
+        "settle_time", "fit_periods"); default the keyword names.
+
+    Returns
+    -------
+    (tests, frequencies)
+        The tests and the frequencies, checked.
+    """
+    name = {
+        k: k for k in ("tests", "frequencies", "dt", "settle_periods", "settle_time", "fit_periods")
+    }
+    name.update(names or {})
+    chosen = [_test(n) for n in (TEST_NAMES if tests is None else tests)]
+    twice = sorted({t.name for t in chosen if sum(u.name == t.name for u in chosen) > 1})
+    if twice:
+        raise ValueError(f"{name['tests']}: {', '.join(twice)} given more than once")
+    freqs = tuple(FREQUENCIES if frequencies is None else frequencies)
+    if not freqs or not chosen:
+        raise ValueError(
+            f"need at least one test ({name['tests']}) and one frequency ({name['frequencies']})"
+        )
+    freqs = tuple(_number(w, name["frequencies"], lower=0.0, inclusive=False) for w in freqs)
+    if len(set(freqs)) != len(freqs):
+        raise ValueError(
+            f"{name['frequencies']}: a frequency is given more than once: {list(freqs)}"
+        )
+    if dt is not None:
+        _number(dt, name["dt"], lower=0.0, inclusive=False)
+    settle_periods = _number(settle_periods, name["settle_periods"], lower=0.0)
+    settle_time = _number(settle_time, name["settle_time"], lower=0.0)
+    if isinstance(fit_periods, bool) or not float(fit_periods).is_integer() or fit_periods < 1:
+        raise ValueError(f"{name['fit_periods']} must be a whole number >= 1, got {fit_periods}")
+    for w in freqs:
+        step, _, duration, n = point_samples(w, dt, settle_periods, settle_time, int(fit_periods))
+        per_period = 2 * np.pi / w / step
+        if per_period < MIN_SAMPLES_PER_PERIOD:
+            raise ValueError(
+                f"{name['frequencies']}: {w:g} rad/s has {per_period:.3g} samples a period at the step "
+                f"{step:g} s (its Nyquist frequency is {np.pi / step:.4g} rad/s); at least "
+                f"{MIN_SAMPLES_PER_PERIOD} are needed: take frequencies up to "
+                f"{2 * np.pi / (MIN_SAMPLES_PER_PERIOD * step):.4g} rad/s"
+                + ("" if dt is None else f" or a smaller {name['dt']}")
+            )
+        if n > MAX_CHAIN_SAMPLES:
+            raise ValueError(
+                f"{name['frequencies']}: a point at {w:g} rad/s lasts {duration:.6g} s, {n:,} samples at "
+                f"the step {step:g} s; at most {MAX_CHAIN_SAMPLES:,} (the cueing chain's bound): take "
+                "higher frequencies" + (f" or a larger {name['dt']}" if dt is not None else "")
+            )
+    return chosen, freqs
 
 
 def _step_for(omega: float, dt: float | None) -> float:
@@ -265,9 +382,9 @@ def omct_point(
     washout=None,
     controller=None,
     dt: float | None = None,
-    settle_periods: float = 1.0,
-    settle_time: float = 10.0,
-    fit_periods: int = 2,
+    settle_periods: float = SETTLE_PERIODS,
+    settle_time: float = SETTLE_TIME,
+    fit_periods: int = FIT_PERIODS,
     head=None,
     torque_limit=None,
     ranges=None,
@@ -308,22 +425,19 @@ def omct_point(
         A point the platform cannot follow has the loop's status and nan gain and phase.
     """
     test = _test(test)
-    if not (np.isfinite(omega) and omega > 0):
-        raise ValueError(f"omega must be > 0 rad/s, got {omega}")
-    if fit_periods < 1 or int(fit_periods) != fit_periods:
-        raise ValueError(f"fit_periods must be a whole number >= 1, got {fit_periods}")
+    omega = _number(omega, "omega", lower=0.0, inclusive=False)
+    check_omct(
+        [test], [omega], dt, settle_periods, settle_time, fit_periods, {"frequencies": "omega"}
+    )
+    fit_periods = int(fit_periods)
     kind = "rotation" if test.rotational_input else "translation"
-    amplitude = DEFAULT_AMPLITUDES[kind] if amplitude is None else float(amplitude)
-    if not (np.isfinite(amplitude) and amplitude > 0):
-        raise ValueError(f"amplitude must be > 0, got {amplitude}")
-    platform = _core.Platform() if platform is None else platform
+    amplitude = DEFAULT_AMPLITUDES[kind] if amplitude is None else amplitude
+    amplitude = _number(amplitude, "amplitude", lower=0.0, inclusive=False)
+    platform = _core.Platform() if platform is None else platform.copy()
     washout = default_washout(platform) if washout is None else washout
     controller = default_controller(platform) if controller is None else controller
-    step = _step_for(omega, dt)
+    step, fit_start, _, n = point_samples(omega, dt, settle_periods, settle_time, fit_periods)
     period = 2 * np.pi / omega
-    fit_start = max(settle_periods * period, settle_time)
-    duration = fit_start + fit_periods * period
-    n = int(np.ceil(duration / step)) + 1
     t = np.arange(n) * step
     g = platform.gravity
     # The aircraft's input: trim plus a sine in one channel.
@@ -422,9 +536,9 @@ def run_omct(
     frequencies=None,
     amplitudes=None,
     dt: float | None = None,
-    settle_periods: float = 1.0,
-    settle_time: float = 10.0,
-    fit_periods: int = 2,
+    settle_periods: float = SETTLE_PERIODS,
+    settle_time: float = SETTLE_TIME,
+    fit_periods: int = FIT_PERIODS,
     head=None,
     torque_limit=None,
 ) -> OmctResult:
@@ -453,17 +567,8 @@ def run_omct(
     OmctResult
         Every point with its status; a point the platform cannot follow never raises.
     """
-    platform = _core.Platform() if platform is None else platform
-    washout = default_washout(platform) if washout is None else washout
-    controller = default_controller(platform) if controller is None else controller
-    names = TEST_NAMES if tests is None else tuple(tests)
-    chosen = [_test(n) for n in names]
-    freqs = FREQUENCIES if frequencies is None else tuple(float(w) for w in frequencies)
-    if not freqs or not chosen:
-        raise ValueError("need at least one test and one frequency")
-    for w in freqs:
-        if not (np.isfinite(w) and w > 0):
-            raise ValueError(f"frequencies must be > 0 rad/s, got {w}")
+    chosen, freqs = check_omct(tests, frequencies, dt, settle_periods, settle_time, fit_periods)
+    names = tuple(t.name for t in chosen)
     amps = dict(DEFAULT_AMPLITUDES)
     amps.update(amplitudes or {})
     unknown = set(amps) - set(DEFAULT_AMPLITUDES) - set(TEST_NAMES)
@@ -471,6 +576,11 @@ def run_omct(
         raise ValueError(
             f"amplitudes: unknown key(s) {sorted(unknown)}; use 'rotation', 'translation' or a test name"
         )
+    for k, a in amps.items():
+        _number(a, f"amplitudes[{k!r}]", lower=0.0, inclusive=False)
+    platform = _core.Platform() if platform is None else platform.copy()
+    washout = default_washout(platform) if washout is None else washout
+    controller = default_controller(platform) if controller is None else controller
     ranges = workspace_ranges(platform)
     points = []
     for test in chosen:

@@ -39,12 +39,20 @@ import numpy as np
 
 from hexapilot import _core
 from hexapilot.controllers import controller_from_genes
-from hexapilot.cueing.chain import default_washout, follow, prepare_motion, wash, workspace_ranges
+from hexapilot.cueing.chain import (
+    check_chain_samples,
+    check_head,
+    default_washout,
+    follow,
+    prepare_motion,
+    wash,
+    workspace_ranges,
+)
 from hexapilot.cueing.head import DEFAULT_HEAD
 from hexapilot.cueing.motion import AircraftMotion
 from hexapilot.genes import GeneBounds, check_controller, cueing_bounds
 from hexapilot.params_io import platform_from_dict, platform_to_dict
-from hexapilot.simulation import LOOP_DEFAULTS, map_threads
+from hexapilot.simulation import LOOP_DEFAULTS, check_threads, map_threads
 from hexapilot.tuning.problem import AGGREGATES, aggregate_costs
 
 __all__ = [
@@ -157,8 +165,14 @@ class CueingProblem:
             )
         if not (math.isfinite(self.dt) and self.dt > 0):
             raise ValueError(f"dt: must be > 0 s, got {self.dt}")
+        if self.threads is not None:
+            self.threads = check_threads(self.threads)
         self.controller = check_controller(self.controller)
-        self.platform = _core.Platform() if self.platform is None else self.platform
+        # A copy: the problem caches the platform's home and ranges, so another thread or a
+        # later change of the caller's platform must not reach its runs.
+        if self.platform is not None and not isinstance(self.platform, _core.Platform):
+            raise TypeError(f"platform must be a Platform, got {type(self.platform).__name__}")
+        self.platform = _core.Platform() if self.platform is None else self.platform.copy()
         self.washout = (
             default_washout(self.platform) if self.washout is None else self.washout.copy()
         )
@@ -172,7 +186,12 @@ class CueingProblem:
             self.controller_genes = rec.controller_genes
         self.controller_genes = np.array(self.controller_genes, dtype=float).reshape(-1)
         controller_from_genes(self.controller, self.platform, self.controller_genes)  # validates
-        self.head = np.array(DEFAULT_HEAD if self.head is None else self.head, dtype=float)
+        self.head = check_head(DEFAULT_HEAD if self.head is None else self.head)
+        for name, m in zip(self.names, self.motions):  # before anything is resampled
+            try:
+                check_chain_samples(m.duration, self.dt)
+            except ValueError as e:
+                raise ValueError(f"motions[{name!r}]: {e}") from None
         if not isinstance(self.bounds, GeneBounds):
             self.bounds = cueing_bounds(
                 self.genes, self.bounds, self.controller if self.tune_controller else None
