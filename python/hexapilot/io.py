@@ -69,7 +69,7 @@ class RunFolderError(ValueError):
 
     Attributes
     ----------
-    reason : {"exists", "not_run_folder", "file", "parent", "locked", "unwritable"}
+    reason : {"exists", "not_run_folder", "file", "parent", "inside_run", "locked", "unwritable"}
         What is wrong, for a caller that says how to fix it in its own terms.
     path : Path
         The run folder.
@@ -297,7 +297,8 @@ def write_npz(
 
 def check_out_dir(out: Path, overwrite: bool) -> None:
     """Refuse an existing non-empty ``out`` unless ``overwrite``; even then, replace only a
-    folder that a hexapilot command wrote (it has a manifest.json), never anything else.
+    folder that a hexapilot command wrote (it has a manifest.json), never anything else. A
+    folder inside another run folder (a parent has a manifest.json) is refused too.
 
     Parameters
     ----------
@@ -312,6 +313,11 @@ def check_out_dir(out: Path, overwrite: bool) -> None:
         raise RunFolderError(
             f"output folder {out}: its parent {out.parent} is not a folder", "parent", out
         )
+    for parent in out.parents:  # a run folder's files are its manifest's; none are added later
+        if (parent / MANIFEST).is_file():
+            raise RunFolderError(
+                f"output folder {out} is inside the run folder {parent}", "inside_run", out
+            )
     if not out.exists() or not any(out.iterdir()):
         return
     if not overwrite:

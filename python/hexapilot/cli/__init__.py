@@ -117,6 +117,8 @@ def _run_folder_message(exc: RunFolderError) -> str:
         return f"{exc} (use --overwrite to replace it)"
     if exc.reason == "not_run_folder":
         return f"--overwrite: {exc}"
+    if exc.reason == "inside_run":
+        return f"--out: {exc}; choose a folder outside it"
     if exc.reason == "locked":
         return f"{exc}; wait for it to finish or choose another --out"
     return str(exc)

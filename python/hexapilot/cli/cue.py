@@ -14,7 +14,13 @@ import numpy as np
 from hexapilot import io as hio
 from hexapilot._core import ClassicalWashout
 from hexapilot.cli.options import add_platform_option, platform_from_arg
-from hexapilot.cueing.chain import cue, default_washout
+from hexapilot.cueing.chain import (
+    ANGLE_PARAMETERS,
+    check_head,
+    check_run,
+    cue,
+    default_washout,
+)
 from hexapilot.cueing.flight import AIRCRAFT, DEFAULT_MANOEUVRE, MANOEUVRES, fly
 from hexapilot.cueing.motion import AircraftMotion
 from hexapilot.studies import cue as cue_study
@@ -72,8 +78,10 @@ def _set_option(p) -> None:
         action="append",
         default=[],
         metavar="NAME=VALUE",
-        help="a washout parameter by its flat name (e.g. hp_frequency_x=3, tilt_rate_limit=0.05; "
-        "SI units) over the platform's default washout; repeatable",
+        help="a washout parameter by its flat name over the platform's default washout, e.g. "
+        "hp_frequency_x=3 (rad/s), tilt_rate_limit=2.5 (deg/s); angles and angular rates ("
+        + ", ".join(ANGLE_PARAMETERS)
+        + ") in degrees and deg/s, everything else SI; repeatable",
     )
 
 
@@ -147,17 +155,28 @@ def washout_from_settings(items, base=None) -> ClassicalWashout:
     """
     names = list(ClassicalWashout.parameter_names)
     v = (ClassicalWashout() if base is None else base).to_vector()
+    seen = set()
     for item in items:
         name, sep, value = item.partition("=")
-        if not sep or name.strip() not in names:
+        name = name.strip()
+        if not sep or name not in names:
             raise ValueError(
                 f"--set {item!r}: expected NAME=VALUE with NAME one of {', '.join(names)}"
             )
+        if name in seen:
+            raise ValueError(f"--set {name}: given more than once")
+        seen.add(name)
         try:
-            v[names.index(name.strip())] = float(value)
+            x = float(value)
         except ValueError:
             raise ValueError(f"--set {item!r}: {value!r} is not a number") from None
-    return ClassicalWashout.from_vector(v)
+        if not np.isfinite(x):
+            raise ValueError(f"--set {item!r}: {value!r} is not a finite number")
+        v[names.index(name)] = np.radians(x) if name in ANGLE_PARAMETERS else x
+    try:
+        return ClassicalWashout.from_vector(v)
+    except ValueError as e:  # name the option, and the value as given (degrees for angles)
+        raise ValueError(f"--set: {e}") from None
 
 
 def cmd_cue(args) -> int:
@@ -174,10 +193,12 @@ def cmd_cue(args) -> int:
     washout = washout_from_settings(args.set, default_washout(platform))
     head = None
     if args.head:
-        head = [float(x) for x in args.head.split(",")]
-        if len(head) != 3:
-            raise ValueError(f"--head must be X,Y,Z, got {args.head!r}")
+        try:
+            head = check_head([float(x) for x in args.head.split(",")]).tolist()
+        except ValueError:
+            raise ValueError(f"--head must be X,Y,Z in metres, got {args.head!r}") from None
     motion = _motion(args)
+    check_run(motion, washout, args.dt, "--dt")  # every refusal before the folder is opened
     params = {
         "source": dict(motion.source),
         "platform": args.platform or "prototype",

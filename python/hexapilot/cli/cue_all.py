@@ -76,7 +76,7 @@ def cmd_cue_all(args) -> int:
     from hexapilot import plots as base_plots
     from hexapilot._core import Platform
     from hexapilot.plots import cueing as cueing_plots
-    from hexapilot.scenario import load_scenario
+    from hexapilot.scenario import MAX_POPULATION, load_scenario
     from hexapilot.studies import cue_all
     from hexapilot.studies.cue_all import SETTINGS_SCENARIO
 
@@ -97,11 +97,20 @@ def cmd_cue_all(args) -> int:
     ):
         if value is not None and value < least:
             raise ValueError(f"{option}: must be >= {least}, got {value}")
+    if settings["population"] is not None and settings["population"] > MAX_POPULATION:
+        raise ValueError(
+            f"--population: at most {MAX_POPULATION} (the scenarios' cap, "
+            f"HEXAPILOT_MAX_POPULATION), got {settings['population']}"
+        )
     duration = args.duration if args.duration is not None else quick.get("duration")
     if duration is not None and not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"--duration: must be > 0 s, got {duration}")
-    platforms = list(dict.fromkeys(args.platform or Platform.preset_names))
-    names = args.manoeuvres or cue_all.shipped_manoeuvres()
+    platforms = list(args.platform or Platform.preset_names)
+    names = list(args.manoeuvres or cue_all.shipped_manoeuvres())
+    for option, given in (("--platform", platforms), ("--manoeuvres", names)):
+        twice = sorted({x for x in given if given.count(x) > 1})
+        if twice:
+            raise ValueError(f"{option}: {', '.join(twice)} given more than once")
     for n in names:
         a, _, m = n.partition("/")
         if a not in AIRCRAFT or m not in MANOEUVRES:
@@ -130,7 +139,7 @@ def cmd_cue_all(args) -> int:
             from hexapilot.studies.cueing_tune import MOTIONS_FOLDER
 
             for f in Path(tmp).iterdir():
-                run.path(MOTIONS_FOLDER, f.name).write_bytes(f.read_bytes())
+                hio.write_atomic(run.path(MOTIONS_FOLDER, f.name), f.read_bytes())
         hio.write_json(run.path("cue_all.json"), summary.as_dict(), meta)
         hio.write_csv(run.path("cue_all.csv"), cue_all.CSV_HEADER, cue_all.csv_rows(summary), meta)
         figure = None

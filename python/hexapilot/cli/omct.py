@@ -15,8 +15,15 @@ import numpy as np
 from hexapilot import io as hio
 from hexapilot.cli.options import add_platform_option, platform_from_arg
 from hexapilot.cueing.chain import default_washout
-from hexapilot.cueing.delay import transport_delay
-from hexapilot.cueing.omct import TEST_NAMES, run_omct
+from hexapilot.cueing.delay import check_amplitudes, transport_delay
+from hexapilot.cueing.omct import (
+    FIT_PERIODS,
+    SETTLE_PERIODS,
+    SETTLE_TIME,
+    TEST_NAMES,
+    check_omct,
+    run_omct,
+)
 from hexapilot.studies import omct as omct_study
 
 
@@ -111,6 +118,17 @@ def cmd_omct(args) -> int:
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{option} must be > 0, got {value}")
             amplitudes[key] = value
+    # Every refusal before the run folder is opened, in this command's options.
+    check_omct(
+        tests,
+        kw.get("frequencies"),
+        kw.get("dt"),
+        kw.get("settle_periods", SETTLE_PERIODS),
+        kw.get("settle_time", SETTLE_TIME),
+        kw.get("fit_periods", FIT_PERIODS),
+        {"tests": "--tests", "frequencies": "--frequencies"},
+    )
+    check_amplitudes(amplitudes)
     label = platform_name(platform, args.platform)
     params = {"platform": args.platform or "prototype", "quick": args.quick, "tests": tests}
     params.update({k: list(v) if isinstance(v, tuple) else v for k, v in kw.items()})

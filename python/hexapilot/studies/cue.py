@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from hexapilot._core import ClassicalWashout
+from hexapilot.cueing.chain import ANGLE_PARAMETERS
 from hexapilot.cueing.metrics import POSE_AXES
 from hexapilot.cueing.perception import CHANNELS
 
@@ -73,9 +74,9 @@ def report(r, motion, washout, meta, wall, figures, platform_name="prototype") -
         "| parameter | value |",
         "| --- | ---: |",
     ]
-    lines += [
-        f"| {k} | {v:.6g} |" for k, v in zip(ClassicalWashout.parameter_names, washout.to_vector())
-    ]
+    for k, v in zip(ClassicalWashout.parameter_names, washout.to_vector()):
+        unit = ANGLE_PARAMETERS.get(k)  # angles in degrees, as --set takes them
+        lines.append(f"| {k} [{unit}] | {np.degrees(v):.6g} |" if unit else f"| {k} | {v:.6g} |")
     if figures:
         lines += ["", "## Figures", ""] + [
             f"![{p.stem}]({p.name})" for p in figures if p.suffix == ".png"

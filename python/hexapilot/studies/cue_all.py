@@ -179,7 +179,7 @@ def compare_all(
     CueAllSummary
     """
     from hexapilot._core import Platform
-    from hexapilot.scenario import load_scenario
+    from hexapilot.scenario import MAX_POPULATION, load_scenario
     from hexapilot.studies.cueing_tune import IMPROVEMENT, verdict
     from hexapilot.tuning import tune
     from hexapilot.tuning.cueing import CueingProblem
@@ -190,8 +190,11 @@ def compare_all(
     generations = sc.tuning.generations if generations is None else int(generations)
     seed = sc.tuning.seed if seed is None else int(seed)
     dt = sc.dt if dt is None else float(dt)
-    if population < 2:
-        raise ValueError(f"population: must be >= 2, got {population}")
+    if not 2 <= population <= MAX_POPULATION:
+        raise ValueError(
+            f"population: must be in [2, {MAX_POPULATION}] (the scenarios' cap, "
+            f"HEXAPILOT_MAX_POPULATION), got {population}"
+        )
     if generations < 0:
         raise ValueError(f"generations: must be >= 0, got {generations}")
     for p in platforms:

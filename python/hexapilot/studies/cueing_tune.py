@@ -12,6 +12,7 @@ stated criterion on the costs: "better" when the tuned cost is finite and at mos
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 import re
 import shutil
@@ -24,7 +25,7 @@ import numpy as np
 
 from hexapilot.cueing import CHANNELS, AircraftMotion, cue, fly, workspace_ranges
 from hexapilot.cueing.metrics import metrics_summary
-from hexapilot.io import RunFolder, make_meta, write_json, write_markdown
+from hexapilot.io import RunFolder, make_meta, read_json, write_json, write_markdown
 from hexapilot.scenario import Scenario
 from hexapilot.studies.runs import write_config
 from hexapilot.studies.tune import seed_everything, stamp_tuning_folder, tune_in_folder
@@ -33,8 +34,10 @@ from hexapilot.tuning.cueing import CueingProblem
 __all__ = [
     "IMPROVEMENT",
     "MOTIONS_FOLDER",
+    "MOTIONS_RECORD",
     "REPORT_METRICS",
     "TunedCueing",
+    "check_cached_motions",
     "compare_cueing",
     "display_name",
     "make_cueing_problem",
@@ -47,6 +50,10 @@ __all__ = [
 
 MOTIONS_FOLDER = "motions"
 """Sub-folder of a cueing tune run where every manoeuvre is cached as a motion CSV."""
+
+MOTIONS_RECORD = "motions.json"
+"""The SHA-256 of every cached manoeuvre's file, written when the run starts; a resumed run
+checks the cache against it (:func:`check_cached_motions`)."""
 
 IMPROVEMENT = 0.01
 """The verdict's criterion: tuned is "better" when its cost is at most (1 - IMPROVEMENT) times
@@ -66,26 +73,41 @@ by :func:`hexapilot.cueing.metrics.metrics_summary`; lower is better for all but
 
 
 def motion_file_name(name: str) -> str:
-    """The cache file of a manoeuvre: ``"f16/doublet"`` -> ``"f16_doublet.csv"``.
+    """The cache file of a manoeuvre: ``"f16/doublet"`` -> ``"f16_doublet.csv"``; a motion CSV
+    ``".../a/turn.csv"`` -> ``"turn-<12 hex digits of its path's SHA-256>.csv"``, so that two
+    files of one name in different folders, or a CSV named like a JSBSim manoeuvre's cache
+    file, never share a cache entry.
 
     Parameters
     ----------
     name : str
         A manoeuvre of a [cueing] table (``"aircraft/manoeuvre"`` or a CSV path).
     """
-    stem = Path(name).stem if name.endswith(".csv") else name
-    return re.sub(r"[^A-Za-z0-9_.-]+", "_", stem) + ".csv"
+    if name.endswith(".csv"):
+        digest = hashlib.sha256(str(Path(name)).encode("utf-8")).hexdigest()[:12]
+        return re.sub(r"[^A-Za-z0-9_.-]+", "_", Path(name).stem) + f"-{digest}.csv"
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name) + ".csv"
 
 
-def display_name(name: str) -> str:
-    """How a manoeuvre is named in problems and reports: ``"f16/doublet"``, or a CSV's file name.
+def display_name(name: str, names: Iterable[str] = ()) -> str:
+    """How a manoeuvre is named in problems and reports: ``"f16/doublet"``, a CSV's file name,
+    or its whole path when another of ``names`` has a file of the same name.
 
     Parameters
     ----------
     name : str
         A manoeuvre of a [cueing] table.
+    names : iterable of str
+        All the run's manoeuvres (tuned on and held out).
     """
-    return Path(name).name if name.endswith(".csv") else name
+    if not name.endswith(".csv"):
+        return name
+    same = [n for n in names if n.endswith(".csv") and Path(n).name == Path(name).name]
+    return str(name) if len(set(same)) > 1 else Path(name).name
+
+
+def _file_digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def record_manoeuvres(
@@ -106,8 +128,17 @@ def record_manoeuvres(
     Returns
     -------
     dict
-        Display name (``"f16/doublet"`` or the CSV's file name) -> AircraftMotion.
+        :func:`display_name` -> AircraftMotion, in the order of ``names``.
+
+    Raises
+    ------
+    ValueError
+        A manoeuvre named twice.
     """
+    names = list(names)
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(f"manoeuvre {', '.join(twice)} is named more than once")
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     out = {}
@@ -120,8 +151,38 @@ def record_manoeuvres(
                 aircraft, _, manoeuvre = name.partition("/")
                 motion = fly(aircraft, manoeuvre, duration=duration)
             motion.to_csv(cached)
-        out[display_name(name)] = AircraftMotion.from_csv(cached)
+        out[display_name(name, names)] = AircraftMotion.from_csv(cached)
     return out
+
+
+def check_cached_motions(run: Path, names: Iterable[str]) -> None:
+    """A resumed run's cached manoeuvres, every one (tuned on and held out), against the SHA-256
+    recorded when the run started (``motions.json``): ValueError naming the file that is missing
+    or changed, before anything is read or written.
+
+    Parameters
+    ----------
+    run : Path
+        The run folder.
+    names : iterable of str
+        The run's manoeuvres.
+    """
+    record = run / MOTIONS_RECORD
+    if not record.is_file():
+        raise ValueError(
+            f"{record}: missing, so the cached manoeuvres cannot be checked; start afresh "
+            "(--overwrite)"
+        )
+    saved = read_json(record).get("sha256", {})
+    for name in names:
+        f = run / MOTIONS_FOLDER / motion_file_name(name)
+        if not f.is_file():
+            raise ValueError(f"{f}: the cached manoeuvre {name!r} is missing")
+        if saved.get(f.name) != _file_digest(f):
+            raise ValueError(
+                f"{f}: the cached manoeuvre {name!r} is not the one the run started with "
+                f"(SHA-256 {_file_digest(f)[:12]}..., recorded {str(saved.get(f.name))[:12]}...)"
+            )
 
 
 def make_cueing_problem(
@@ -427,11 +488,14 @@ def tune_cueing_scenario(
     how = dict(how or {})
     with tempfile.TemporaryDirectory() as tmp:
         cache = out / MOTIONS_FOLDER if resume else Path(tmp)
+        if resume:
+            check_cached_motions(out, names)
         try:
             motions = record_manoeuvres(names, cache, cfg.duration)
         except (OSError, ValueError) as exc:
             raise ValueError(f"recording the manoeuvres: {exc}") from None
-        tuned_on = [display_name(n) for n in cfg.manoeuvres]
+        digests = {p.name: _file_digest(p) for p in sorted(cache.glob("*.csv"))}
+        tuned_on = [display_name(n, names) for n in cfg.manoeuvres]
         problem = make_cueing_problem(sc, {n: motions[n] for n in tuned_on}, threads=threads)
         params = {
             "scenario": sc.name,
@@ -451,6 +515,7 @@ def tune_cueing_scenario(
                 if not resume:
                     write_config(run.path("config.toml"), meta, sc)
                     shutil.copytree(cache, run.path(MOTIONS_FOLDER))
+                    write_json(run.path(MOTIONS_RECORD), {"sha256": digests}, meta)
                 write_json(run.path("tune.json"), {"settings": st}, meta)
 
             seed_everything(st["seed"])
