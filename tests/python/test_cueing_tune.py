@@ -13,7 +13,12 @@ from hexapilot import scenario, tuning
 from hexapilot.cli import main
 from hexapilot.genes import cueing_bounds
 from hexapilot.scenario import ScenarioError
-from hexapilot.studies.cueing_tune import compare_cueing, render_cueing_report, verdict
+from hexapilot.studies.cueing_tune import (
+    compare_cueing,
+    motion_file_name,
+    render_cueing_report,
+    verdict,
+)
 from hexapilot.tuning.cueing import CueingProblem
 
 DT = 2e-3
@@ -216,7 +221,9 @@ def test_tune_command_on_a_cueing_scenario(tmp_path, capsys):
         )
         == 0
     ), capsys.readouterr()
-    assert sorted(p.name for p in (out / "motions").iterdir()) == ["surge.csv", "sway.csv"]
+    cached = sorted(p.name for p in (out / "motions").iterdir())
+    assert cached == sorted(motion_file_name(str(f)) for f in files)
+    assert [n[: n.index("-")] for n in cached] == ["surge", "sway"]  # the stem, then the digest
     summary = json.loads((out / "cueing_report.json").read_text())
     assert [r["role"] for r in summary["manoeuvres"]] == ["tuned on", "held out"]
     assert "## Default against tuned" in (out / "REPORT.md").read_text()
