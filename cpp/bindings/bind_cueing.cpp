@@ -100,9 +100,11 @@ rot_frequency, rot_damping : (3,) [rad/s], [-], > 0
           const Vec3 old = w.*member;
           const std::string field = std::string("washout.") + name;
           // A number stands for the three axes; anything else must be three numbers.
-          const bool number = PyNumber_Check(value.ptr()) && !py::isinstance<py::str>(value) &&
-                              !(py::isinstance<py::array>(value) && py::reinterpret_borrow<py::array>(value).ndim() > 0);
-          const Vec3 v = number ? Vec3::Constant(as_number(value, field)) : as_vector<3>(value, field.c_str());
+          const bool number =
+              PyNumber_Check(value.ptr()) && !py::isinstance<py::str>(value) &&
+              !(py::isinstance<py::array>(value) && py::reinterpret_borrow<py::array>(value).ndim() > 0);
+          const Vec3 v =
+              number ? Vec3::Constant(as_number(value, field)) : as_vector<3>(value, field.c_str());
           w.*member = v;
           try {
             validate_washout(w);
@@ -193,8 +195,9 @@ rot_frequency, rot_damping : (3,) [rad/s], [-], > 0
           [](const py::tuple& t) {
             // A pickle is input like any other: its length and every value are checked.
             if (t.size() != 1)
-              throw py::value_error("ClassicalWashout state: expected a 1-tuple (the parameter vector), got " +
-                                    std::to_string(t.size()) + " items");
+              throw py::value_error(
+                  "ClassicalWashout state: expected a 1-tuple (the parameter vector), got " +
+                  std::to_string(t.size()) + " items");
             auto a = as_array(t[0], "ClassicalWashout state", {kWashoutParameters});
             WashoutParams w = washout_from_vector(a.data());
             check(w);
@@ -212,8 +215,8 @@ rot_frequency, rot_damping : (3,) [rad/s], [-], > 0
 
   m.def(
       "_washout",
-      [](const WashoutParams& washout, const py::object& home, double gravity, double dt, const py::object& force,
-         const py::object& rate) {
+      [](const WashoutParams& washout, const py::object& home, double gravity, double dt,
+         const py::object& force, const py::object& rate) {
         const WashoutParams w = washout;  // a snapshot: the run reads it without the GIL
         const Vec6 h = as_vector<6>(home, "home");
         auto f = rows3(force, "specific_force");

@@ -694,7 +694,8 @@ Raises
 ------
 ParameterError
     For an unknown name (``.parameter`` is "preset").)doc")
-      .def(py::init([](const py::object& name) { return preset_or_raise(as_name(name, "name")); }), py::arg("name"))
+      .def(py::init([](const py::object& name) { return preset_or_raise(as_name(name, "name")); }),
+           py::arg("name"))
       .def_readonly("name", &Preset::name)
       .def_property_readonly("washout", [](const Preset& r) { return WashoutParams(r.washout); })
       .def_property_readonly(

@@ -27,7 +27,8 @@ void raise_parameter(const std::string& message, const std::string& parameter) {
 double as_number(const py::handle& v, const std::string& name) {
   if (py::isinstance<py::bool_>(v) || py::isinstance(v, py::module_::import("numpy").attr("bool_")) ||
       !PyNumber_Check(v.ptr()) || py::isinstance<py::str>(v))
-    throw py::type_error(name + " must be a number, got " + std::string(py::str(py::type::of(v).attr("__name__"))));
+    throw py::type_error(name + " must be a number, got " +
+                         std::string(py::str(py::type::of(v).attr("__name__"))));
   // An array is not a number, not even one of one element (it would stand for any shape).
   if (py::isinstance<py::array>(v) && py::reinterpret_borrow<py::array>(v).ndim() > 0)
     throw py::type_error(name + " must be a number, got an array of shape " +
@@ -42,7 +43,8 @@ double as_number(const py::handle& v, const std::string& name) {
 
 std::string as_name(const py::handle& v, const std::string& name) {
   if (!py::isinstance<py::str>(v))
-    throw py::type_error(name + " must be a str, got " + std::string(py::str(py::type::of(v).attr("__name__"))));
+    throw py::type_error(name + " must be a str, got " +
+                         std::string(py::str(py::type::of(v).attr("__name__"))));
   return py::cast<std::string>(v);
 }
 
