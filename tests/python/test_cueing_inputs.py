@@ -338,6 +338,8 @@ def test_refused_commands_write_nothing(tmp_path, capsys):
         (["omct", "--frequencies", "-1"], "--frequencies must be > 0"),
         (["omct", "--frequencies", "0.0001"], "--frequencies: a point at 0.0001 rad/s"),
         (["omct", "--tests", "heave,heave"], "--tests: heave given more than once"),
+        (["cue", "--aircraft", "f16", "--duration", "-1"], "--duration must be > 0"),
+        (["cue", "--csv", csv, "--set", "tilt_limit=95"], "tilt_limit was given as 95 deg"),
         (["cue-all", "--population", str(10**9)], "--population: at most"),
         (["cue-all", "--platform", "prototype", "prototype"], "--platform: prototype given more"),
         (["cue-all", "--manoeuvres", "f16/doublet", "f16/doublet"], "--manoeuvres: f16/doublet"),

@@ -120,6 +120,9 @@ def _motion(args) -> AircraftMotion:
             + ")"
             + (" or --csv" if hasattr(args, "csv") else "")
         )
+    for option, value in (("--duration", args.duration), ("--rate", args.rate)):
+        if value is not None and not (np.isfinite(value) and value > 0):
+            raise ValueError(f"{option} must be > 0, got {value}")
     return fly(args.aircraft, args.manoeuvre, duration=args.duration, rate=args.rate)
 
 
@@ -175,8 +178,13 @@ def washout_from_settings(items, base=None) -> ClassicalWashout:
         v[names.index(name)] = np.radians(x) if name in ANGLE_PARAMETERS else x
     try:
         return ClassicalWashout.from_vector(v)
-    except ValueError as e:  # name the option, and the value as given (degrees for angles)
-        raise ValueError(f"--set: {e}") from None
+    except ValueError as e:  # name the option, and an angle as it was given, in degrees
+        given = [n for n in seen if n in ANGLE_PARAMETERS and n in str(e)]
+        said = "".join(
+            f" ({n} was given as {np.degrees(v[names.index(n)]):g} {ANGLE_PARAMETERS[n]})"
+            for n in given
+        )
+        raise ValueError(f"--set: {e}{said}") from None
 
 
 def cmd_cue(args) -> int:
