@@ -117,7 +117,7 @@ rot_frequency, rot_damping : (3,) [rad/s], [-], > 0
   auto scalar_field = [&cls](const char* name, double WashoutParams::*member) {
     cls.def_property(
         name, [member](const WashoutParams& w) { return w.*member; },
-        [member, name](WashoutParams& w, const py::object& v) {
+        [member, name](WashoutParams& w, const NumberArg& v) {
           const double value = as_number(v, std::string("washout.") + name);
           const double old = w.*member;
           w.*member = value;

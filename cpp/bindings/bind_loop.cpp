@@ -117,7 +117,7 @@ void init_loop(py::module_& m) {
 The pilot block H_e(s) = exp(-T s) / (t_lag s + 1) (Eq. 44) between the real error and the
 error the controller sees. delay = T [s] (a whole number of steps of the run's dt), lag = t_lag [s].
 Defaults T = 0.2 s, t_lag = 0.1 s (docs/mechanism.md). See docs/pilot.md for the discretisation.)doc")
-      .def(py::init([](const py::object& delay, const py::object& lag) {
+      .def(py::init([](const NumberArg& delay, const NumberArg& lag) {
              const Pilot pilot{as_number(delay, "delay"), as_number(lag, "lag")};
              validate_pilot(pilot);  // std::invalid_argument -> ValueError
              return pilot;
@@ -180,7 +180,7 @@ Defaults T = 0.2 s, t_lag = 0.1 s (docs/mechanism.md). See docs/pilot.md for the
       .def("__repr__", [](const Trajectory& t) { return "Trajectory('" + t.name() + "')"; });
   m.def(
       "trajectory",
-      [](const py::object& name_obj, const py::object& amplitude, const py::object& frequency,
+      [](const NameArg& name_obj, const py::object& amplitude, const py::object& frequency,
          const py::object& home) {
         const std::string name = as_name(name_obj, "name");
         const Vec6 h = home.is_none() ? preset("prototype").params.home_pose : as_vector<6>(home, "home");

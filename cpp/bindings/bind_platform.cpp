@@ -345,7 +345,7 @@ its limits) first and leaves the Platform unchanged if the new value is rejected
 assign a whole new array to change them. Units are SI (m, kg, s, rad).)doc");
   cls.def(py::init<>(), "The \"prototype\" preset.")
       .def_static(
-          "preset", [](const py::object& name) { return Platform(preset_or_raise(as_name(name, "name"))); },
+          "preset", [](const NameArg& name) { return Platform(preset_or_raise(as_name(name, "name"))); },
           py::arg("name"),
           R"doc(
 A named platform (docs/mechanism.md, "Presets").
@@ -694,7 +694,7 @@ Raises
 ------
 ParameterError
     For an unknown name (``.parameter`` is "preset").)doc")
-      .def(py::init([](const py::object& name) { return preset_or_raise(as_name(name, "name")); }),
+      .def(py::init([](const NameArg& name) { return preset_or_raise(as_name(name, "name")); }),
            py::arg("name"))
       .def_readonly("name", &Preset::name)
       .def_property_readonly("washout", [](const Preset& r) { return WashoutParams(r.washout); })

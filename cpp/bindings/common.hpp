@@ -6,6 +6,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <pybind11/typing.h>
 
 #include <string>
 
@@ -27,6 +28,11 @@ Errors& errors();
 [[noreturn]] void raise(const py::object& type, const std::string& message, double condition = -1.0);
 // ParameterError for a refused parameter set, with .parameter (may be "").
 [[noreturn]] void raise_parameter(const std::string& message, const std::string& parameter);
+
+// Arguments that any object passes into, for as_number and as_name to check and name (pybind11's
+// own conversion answers "incompatible function arguments"); the stub still types them.
+using NumberArg = py::typing::Union<double>;
+using NameArg = py::typing::Union<std::string>;
 
 // A real number (int or float, never a bool or a string), or TypeError naming `name`.
 double as_number(const py::handle& v, const std::string& name);

@@ -174,7 +174,7 @@ class Platform:
             for an unknown or invalid parameter, as :meth:`from_dict`.
         """
     @staticmethod
-    def preset(name: typing.Any) -> Platform:
+    def preset(name: str) -> Platform:
         """
         A named platform (docs/mechanism.md, "Presets").
         
@@ -597,7 +597,7 @@ class Pilot:
     error the controller sees. delay = T [s] (a whole number of steps of the run's dt), lag = t_lag [s].
     Defaults T = 0.2 s, t_lag = 0.1 s (docs/mechanism.md). See docs/pilot.md for the discretisation.
     """
-    def __init__(self, delay: typing.Any = 0.2, lag: typing.Any = 0.1) -> None:
+    def __init__(self, delay: typing.SupportsFloat | typing.SupportsIndex = 0.2, lag: typing.SupportsFloat | typing.SupportsIndex = 0.1) -> None:
         ...
     def __repr__(self) -> str:
         ...
@@ -816,31 +816,31 @@ class ClassicalWashout:
     def tilt_damping(self) -> float:
         ...
     @tilt_damping.setter
-    def tilt_damping(self, arg1: typing.Any) -> None:
+    def tilt_damping(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def tilt_frequency(self) -> float:
         ...
     @tilt_frequency.setter
-    def tilt_frequency(self, arg1: typing.Any) -> None:
+    def tilt_frequency(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def tilt_limit(self) -> float:
         ...
     @tilt_limit.setter
-    def tilt_limit(self, arg1: typing.Any) -> None:
+    def tilt_limit(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def tilt_rate_limit(self) -> float:
         ...
     @tilt_rate_limit.setter
-    def tilt_rate_limit(self, arg1: typing.Any) -> None:
+    def tilt_rate_limit(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def tilt_servo_time(self) -> float:
         ...
     @tilt_servo_time.setter
-    def tilt_servo_time(self, arg1: typing.Any) -> None:
+    def tilt_servo_time(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
 class Preset:
     """
@@ -867,7 +867,7 @@ class Preset:
     ParameterError
         For an unknown name (``.parameter`` is "preset").
     """
-    def __init__(self, name: typing.Any) -> None:
+    def __init__(self, name: str) -> None:
         ...
     def __repr__(self) -> str:
         ...
@@ -936,7 +936,7 @@ def simd_info() -> dict:
     (lane_widths; pass one as lanes= to _simulate_batch, or 0 for the scalar loop), and the
     instruction set the rest of the core was built for (build_isa; 'sse2' for a portable build).
     """
-def trajectory(name: typing.Any, amplitude: typing.Any = None, frequency: typing.Any = None, home: typing.Any = None) -> Trajectory:
+def trajectory(name: str, amplitude: typing.Any = None, frequency: typing.Any = None, home: typing.Any = None) -> Trajectory:
     """
     A scenario of docs/mechanism.md: "path1" (z = z0 + 0.1 sin(pi t)), "path2" (x = 0.01 - 0.01 cos(pi t),
     y = 0.01 sin(pi t)), "path3" (theta = pi/36 sin(pi t), phi = pi/36 sin(2 pi t)), "step" (z + 0.05 at
