@@ -171,24 +171,25 @@ def test_a_cueing_problem_keeps_its_own_platform():
 def test_the_washout_run_reads_a_copy_not_the_object_other_threads_change():
     """_washout releases the GIL: a thread flipping the washout's gains meanwhile must not mix
     two washouts into one reference (each run equals one of the two unmixed runs)."""
-    t = np.arange(0.0, 20.0, 1e-3)
+    t = np.arange(0.0, 100.0, 1e-3)  # long enough for the other thread to get in
     f = np.column_stack([np.sin(t), np.cos(0.5 * t), G + 0 * t])
     w = np.column_stack([0.1 * np.sin(t), 0 * t, 0.05 * np.cos(t)])
     home = hp.Platform().home_pose
-    a, b = cu.ClassicalWashout(), cu.ClassicalWashout(hp_frequency=[9.0, 9.0, 9.0])
+    # force_scale is read at every sample (the filters' coefficients only once, at the start).
+    a, b = cu.ClassicalWashout(force_scale=0.5), cu.ClassicalWashout(force_scale=0.8)
     ua = hp._core._washout(a, home, G, 1e-3, f, w)["u"]
     ub = hp._core._washout(b, home, G, 1e-3, f, w)["u"]
-    shared, stop = cu.ClassicalWashout(), threading.Event()
+    shared, stop = cu.ClassicalWashout(force_scale=0.5), threading.Event()
 
     def flip():
         while not stop.is_set():
-            shared.hp_frequency = [9.0, 9.0, 9.0]
-            shared.hp_frequency = [4.0, 4.0, 5.0]
+            shared.force_scale = 0.8
+            shared.force_scale = 0.5
 
     th = threading.Thread(target=flip)
     th.start()
     try:
-        for _ in range(5):
+        for _ in range(3):
             u = hp._core._washout(shared, home, G, 1e-3, f, w)["u"]
             assert np.array_equal(u, ua) or np.array_equal(u, ub)
     finally:
