@@ -220,6 +220,8 @@ class alignas(64) Worker final : public LaneHost {
 
 }  // namespace
 
+StepFunction detail::lane_step(int w) { return step_for(w); }
+
 int best_lane_width() {
   static const int w = cpu_has(8) ? 8 : cpu_has(4) ? 4 : 2;
   return w;

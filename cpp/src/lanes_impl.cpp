@@ -91,7 +91,7 @@ void HEXAPILOT_STEP(const Mechanism& plant, const Mechanism& model, const StepSe
   g.alpha1 = load(b.alpha1), g.alpha2 = load(b.alpha2), g.delta1 = load(b.delta1), g.delta2 = load(b.delta2);
 
   PackHost ph{host};
-  SampleT<Pack> out;
+  SampleT<Pack> out{};  // zero where no lane reaches the sample
   closed_loop_step(plant, model, s, g, ref, last, ph, x, st, out);
 
   for (int i = 0; i < 6; ++i) {
@@ -100,6 +100,7 @@ void HEXAPILOT_STEP(const Mechanism& plant, const Mechanism& model, const StepSe
     store(x.e2_sum[i], b.e2_sum[i]);
   }
   store(x.cost, b.cost);
+  for (int i = 0; i < 6; ++i) store(out.u_ddot[i], b.u_ddot[i]), store(out.tau[i], b.tau[i]);
   for (int l = 0; l < kW; ++l)
     b.status[l] = st.code[l], b.fail_stage[l] = st.stage[l], b.sampled[l] = st.sampled[l];
 }

@@ -44,6 +44,9 @@ struct LaneBlock {
   int status[kMaxWidth];      // kOk, or why the run ended in this step
   int fail_stage[kMaxWidth];  // 0: at t, 1, 2: t + h/2, 3: t + h
   bool sampled[kMaxWidth];    // the sample was recorded (the metrics include it)
+  // Where sampled: the plant's acceleration and the crank torques at the sample (the cueing
+  // batch's head motion and score read them; simulate_lanes does not).
+  double u_ddot[6][kMaxWidth], tau[6][kMaxWidth];
 };
 
 // One step of every active lane (lanes_impl.cpp, one per width): loop_kernel.hpp's step.
@@ -52,6 +55,8 @@ using StepFunction = void (*)(const Mechanism& plant, const Mechanism& model, co
 void step_w2(const Mechanism&, const Mechanism&, const StepSettings&, LaneBlock&, LaneHost&);
 void step_w4(const Mechanism&, const Mechanism&, const StepSettings&, LaneBlock&, LaneHost&);
 void step_w8(const Mechanism&, const Mechanism&, const StepSettings&, LaneBlock&, LaneHost&);
+// The step of lane width w (2, 4 or 8) on this build (lanes.cpp); the caller checks the CPU.
+StepFunction lane_step(int w);
 
 }  // namespace detail
 }  // namespace hexapilot
