@@ -33,7 +33,8 @@ add_library(hexapilot_core STATIC
   cpp/src/lanes.cpp
   cpp/src/washout.cpp
   cpp/src/vestibular.cpp
-  cpp/src/cueing.cpp)
+  cpp/src/cueing.cpp
+  cpp/src/pipeline.cpp)
 # The cueing stages after the platform round every operation as the NumPy and SciPy reference
 # does (tests/reference/cueing_reference.py): no fused multiply-adds there, so the vestibular
 # filters' slow poles do not accumulate a difference and the compensated sums stay exact.
@@ -86,6 +87,7 @@ if(HEXAPILOT_PYTHON)
     cpp/bindings/bind_platform.cpp
     cpp/bindings/bind_loop.cpp
     cpp/bindings/bind_cueing.cpp
+    cpp/bindings/bind_pipeline.cpp
     cpp/bindings/bind_adaptive.cpp)
   target_link_libraries(_core PRIVATE hexapilot_core)
   target_compile_definitions(_core PRIVATE HEXAPILOT_VERSION="${SKBUILD_PROJECT_VERSION}")

@@ -1,16 +1,19 @@
-"""Benchmark of a cueing run: a 30 s manoeuvre at 1 kHz through the classical washout and the
-closed loop (both C++), and the whole chain with head motion, vestibular models and metrics.
+"""Benchmark of a cueing run: the 30 s 737 turn at 1 kHz through the C++ pipeline (washout, loop,
+head motion, perception, metrics), against a plain closed loop of the same length with the same
+controller, in the same run.
 
-    python bench/bench_cueing.py            # about 20 s
+    python bench/bench_cueing.py            # about 30 s
     python bench/bench_cueing.py --quick    # a few seconds
 
-Prints a markdown table (median of repeats, runs per second; the stages interleaved in each
-repeat so that machine noise hits them alike).
+Prints a markdown table (medians of repeats, the stages interleaved in each repeat so that the
+shared machine's noise hits them alike) and the ratios within the run. The issue's target:
+cue() at most 1.2 times a plain simulate() of the same length with the same controller.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 
@@ -35,63 +38,66 @@ def main(argv=None) -> int:
     fly_s = time.perf_counter() - t0
     platform = hp.Platform.default()
     ctrl = cu.default_controller(platform)
-    washout = cu.ClassicalWashout()
+    washout = cu.default_washout(platform)
     ranges = cu.workspace_ranges(platform)
-    home = np.asarray(platform.home_pose)
     _, f, w = motion.resample(dt)
     n_steps = f.shape[0] - 1
-
+    # The same reference as a plain trajectory: the loop alone does exactly the pipeline's loop work.
+    r0 = cu.cue(motion, washout, platform, ctrl, dt=dt, ranges=ranges)
+    assert r0.ok, r0.message
+    reference = _core._sampled_trajectory(dt, r0.u_d, r0.u_d_dot, r0.u_d_ddot)
     path1 = hp.trajectory("path1")
-    times = {
-        "washout": [],
-        "loop": [],
-        "washout + loop": [],
-        "cue()": [],
-        "fly()": [],
-        "reference: loop on path1": [],
-    }
+
+    names = (
+        "cue()",
+        "the pipeline alone (C++ run over the series)",
+        "simulate(), the same reference",
+        "simulate(), path1",
+        "washout alone",
+        "Pipeline.push from Python, a sample at a time",
+    )
+    times: dict[str, list[float]] = {k: [] for k in names}
+    stream = min(f.shape[0], 3000)  # the Python stepping API on the first 3 s
     for _ in range(repeats):
         a = time.perf_counter()
-        wo = _core._washout(washout, home, platform.gravity, dt, f, w)
-        b = time.perf_counter()
-        res = hp.simulate(
-            platform,
-            ctrl,
-            wo["trajectory"],
-            t_span=n_steps * dt,
-            dt=dt,
-            start=(wo["u"][0], np.zeros(6)),
-        )
-        c = time.perf_counter()
         r = cu.cue(motion, washout, platform, ctrl, dt=dt, ranges=ranges)
+        b = time.perf_counter()
+        p = _core.CueingPipeline(platform, ctrl, washout, dt, None, True, None, ranges, "simulated")
+        p.run(f, w)
+        c = time.perf_counter()
+        hp.simulate(
+            platform, ctrl, reference, t_span=n_steps * dt, dt=dt, start=(r0.u_d[0], np.zeros(6))
+        )
         d = time.perf_counter()
-        cu.fly("737", "turn", duration=duration)
-        e = time.perf_counter()
         hp.simulate(platform, ctrl, path1, t_span=n_steps * dt, dt=dt)
-        f_ = time.perf_counter()
-        times["reference: loop on path1"].append(f_ - e)
-        times["washout"].append(b - a)
-        times["loop"].append(c - b)
-        times["washout + loop"].append(c - a)
-        times["cue()"].append(d - c)
-        times["fly()"].append(e - d)
-        assert res.status == "ok" and r.status == "ok"
+        e = time.perf_counter()
+        _core._washout(washout, platform.home_pose, platform.gravity, dt, f, w)
+        g = time.perf_counter()
+        s = cu.Pipeline(platform, washout, ctrl, dt=dt, ranges=ranges)
+        s.reset(f[0], w[0])
+        for k in range(1, stream):
+            s.push(f[k], w[k])
+        h = time.perf_counter()
+        for k, v in zip(names, (b - a, c - b, d - c, e - d, g - e, (h - g) * f.shape[0] / stream)):
+            times[k].append(v)
+        assert r.ok
 
     print(
-        f"737 coordinated turn, {duration:g} s at dt = {dt * 1e3:g} ms ({n_steps} steps), "
-        f"median of {repeats}; JSBSim at 120 Hz (first fly() {fly_s:.3f} s)\n"
+        f"737 turn, {duration:g} s at dt = {dt * 1e3:g} ms ({n_steps} steps), median of {repeats}; "
+        f"JSBSim at 120 Hz (first fly() {fly_s:.3f} s); load average {os.getloadavg()[0]:.2f}\n"
     )
     print("| stage | median [ms] | runs/s | real time x |")
     print("| --- | ---: | ---: | ---: |")
     for k, v in times.items():
         m = statistics.median(v)
         print(f"| {k} | {1e3 * m:.1f} | {1 / m:.1f} | {duration / m:.0f} |")
-    m = statistics.median(times["washout + loop"])
-    ref = statistics.median(times["reference: loop on path1"])
-    print(f"\nwashout + loop over the plain loop on path1 (same steps, same run): x{m / ref:.2f}")
+    ratio = statistics.median(
+        [x / y for x, y in zip(times["cue()"], times["simulate(), the same reference"])]
+    )
+    ratio1 = statistics.median([x / y for x, y in zip(times["cue()"], times["simulate(), path1"])])
     print(
-        f"\nwashout + loop: {n_steps / m / 1e3:.0f}k steps/s; "
-        f"{'under' if m < 0.1 * duration / 30.0 else 'OVER'} the 0.1 s per 30 s target"
+        f"\ncue() over simulate() on the same reference (same steps, same controller, same run): "
+        f"x{ratio:.2f} (on path1: x{ratio1:.2f}); target at most x1.2"
     )
     return 0
 

@@ -48,5 +48,6 @@ void init_platform(py::module_& m);
 void init_loop(py::module_& m);
 void init_cueing(py::module_& m);
 void init_adaptive(py::module_& m);
+void init_pipeline(py::module_& m);
 
 }  // namespace hexapilot::bindings

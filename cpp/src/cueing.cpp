@@ -117,7 +117,7 @@ void CueingScore::add(const Vec6& pa, const Vec6& ps, const Vec6& u, const Vec6&
   if (n_ == 0) pa0_ = pa, ps0_ = ps;
   const Vec6 d = u - home_;
   ++n_;
-  const double n = static_cast<double>(n_);
+  const double inv_n = 1.0 / static_cast<double>(n_);
   for (int i = 0; i < 6; ++i) {
     const double e = ps[i] - pa[i];
     add_compensated(sq_sum_[i], sq_comp_[i], e * e);
@@ -127,8 +127,8 @@ void CueingScore::add(const Vec6& pa, const Vec6& ps, const Vec6& u, const Vec6&
     if (felt && wrong) false_count_[i] += 1.0;
     felt_[i] = felt_[i] || std::fabs(ca) > theta[i];
     const double da = ca - mean_a_[i], ds = cs - mean_s_[i];
-    mean_a_[i] += da / n;
-    mean_s_[i] += ds / n;
+    mean_a_[i] += da * inv_n;
+    mean_s_[i] += ds * inv_n;
     m2_a_[i] += da * (ca - mean_a_[i]);
     m2_s_[i] += ds * (cs - mean_s_[i]);
     c_as_[i] += da * (cs - mean_s_[i]);

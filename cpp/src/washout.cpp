@@ -213,8 +213,17 @@ void ClassicalWashout::emit(const Vec3& dw, Desired& out) {
     ta_[i] = k_r_ * (r - tilt_dot_[i]);
   }
 
-  // Rotational: the Euler-rate derivative of the scaled rate over [t_k, t_k+1), high-passed.
-  const Vec3 euler_alpha = E_.partialPivLu().solve(R_p_ * dw);  // E^-1 R_p w~_dot: (theta, phi, psi)
+  // Rotational: the Euler-rate derivative of the scaled rate over [t_k, t_k+1), high-passed:
+  // E^-1 R_p w~_dot with E = [e_y, Ry e_x, Ry Rx e_z] = [[0, ct, st cf], [1, 0, -sf], [0, -st, ct cf]]
+  // (kinematics.hpp), whose inverse is closed: x2 = (st b0 + ct b2) / cf, x1 = ct b0 - st b2,
+  // x0 = b1 + sf x2 (cf = cos(phi) != 0 within the workspace).
+  const Vec3 b = R_p_ * dw;
+  const double ct = E_(0, 1), st = -E_(2, 1), sf = -E_(1, 2);
+  const double cf = ct * E_(2, 2) + st * E_(0, 2);  // ct (ct cf) + st (st cf)
+  Vec3 euler_alpha;                                 // (theta, phi, psi)
+  euler_alpha[2] = (st * b[0] + ct * b[2]) / cf;
+  euler_alpha[1] = ct * b[0] - st * b[2];
+  euler_alpha[0] = b[1] + sf * euler_alpha[2];
   ra_ = euler_alpha - r1_.cwiseProduct(hb_dot_) - r0_.cwiseProduct(hb_);
 
   // Sample k: pose, rate and the acceleration held over [t_k, t_k+1). Written element by

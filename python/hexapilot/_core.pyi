@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['Adaptation', 'ClassicalWashout', 'Controller', 'ForwardKinematicsError', 'ParameterError', 'Pilot', 'Platform', 'SingularConfigurationError', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'controller_names', 'cost_weights', 'estimate_count', 'gene_names', 'loop_defaults', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'simd_info', 'trajectory']
+__all__: list[str] = ['Adaptation', 'CANAL', 'CHANNELS', 'ClassicalWashout', 'Controller', 'CueingPipeline', 'ForwardKinematicsError', 'OTOLITH', 'POSE_AXES', 'ParameterError', 'Pilot', 'Platform', 'SingularConfigurationError', 'THRESHOLDS', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'canal_state_space', 'controller_names', 'cost_weights', 'cueing_metrics', 'estimate_count', 'gene_names', 'head_motion', 'loop_defaults', 'otolith_state_space', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'perceive', 'simd_info', 'trajectory', 'workspace_ranges']
 class WorkspaceError(ValueError):
     """
     A pose outside the workspace: the message names the leg(s) and by how much the loop fails to close.
@@ -730,6 +730,104 @@ class ClassicalWashout:
     @tilt_servo_time.setter
     def tilt_servo_time(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class CueingPipeline:
+    """
+    The cueing pipeline one sample at a time (pipeline.hpp): the classical washout, its reference, the
+    closed loop (or a measured platform), head motion, otolith and canal filters, the metrics.
+    
+    CueingPipeline(platform, controller, washout, dt, head=None, hold=True, torque_limit=None,
+    ranges=None, source="simulated"). reset(force, rate) to the first sample (trim); push(force, rate)
+    each next sample, returning the samples completed (a list of dicts; the washout answers sample k
+    when it receives sample k + 1, so a push completes the sample `latency` before it); finish() at the
+    end. With source="measured", push_measured(force, rate, u, u_dot, u_ddot) or push_cranks(force,
+    rate, beta, beta_dot) give the platform's state at the sample the push completes. run(force, rate)
+    is reset, every push and finish over (N, 3) series in one call (GIL released).
+    """
+    def __init__(self, platform: Platform, controller: Controller, washout: ClassicalWashout, dt: typing.SupportsFloat | typing.SupportsIndex, head: typing.Any = None, hold: bool = True, torque_limit: typing.Any = None, ranges: typing.Any = None, source: str = 'simulated') -> None:
+        ...
+    def finish(self) -> list:
+        """
+        No more samples (simulated platform): the samples completed.
+        """
+    def finish_cranks(self, beta: typing.Any, beta_dot: typing.Any) -> list:
+        """
+        No more samples, with the measured crank angles at the last.
+        """
+    def finish_measured(self, u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any) -> list:
+        """
+        No more samples, with the measured state at the last.
+        """
+    def push(self, specific_force: typing.Any, angular_velocity: typing.Any) -> list:
+        """
+        The next aircraft sample (simulated platform): the samples completed, as dicts.
+        """
+    def push_cranks(self, specific_force: typing.Any, angular_velocity: typing.Any, beta: typing.Any, beta_dot: typing.Any) -> list:
+        """
+        The next aircraft sample with the measured crank angles and rates [rad, rad/s] at the sample it completes.
+        """
+    def push_measured(self, specific_force: typing.Any, angular_velocity: typing.Any, u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any) -> list:
+        """
+        The next aircraft sample with the measured platform state at the sample it completes.
+        """
+    def reset(self, specific_force: typing.Any, angular_velocity: typing.Any) -> None:
+        """
+        Start a run at the first sample (trim): the filters in steady state, the platform at rest at u_d(0).
+        """
+    def run(self, specific_force: typing.Any, angular_velocity: typing.Any) -> dict:
+        """
+        reset, push and finish over (N, 3) series in one call (GIL released): a dict of every series, the
+        status, failure_time, failed_axis (index or None), message and metrics.
+        """
+    @property
+    def ended(self) -> bool:
+        """
+        The run finished or failed.
+        """
+    @property
+    def failed_axis(self) -> typing.Any:
+        """
+        The pose axis that ran out (POSE_AXES), or None while ok.
+        """
+    @property
+    def failure_time(self) -> float:
+        ...
+    @property
+    def latency(self) -> int:
+        """
+        Pushes between a sample and its output: 1, or 2 (simulated, hold=False).
+        """
+    @property
+    def message(self) -> str:
+        ...
+    @property
+    def metrics(self) -> dict:
+        """
+        The metrics of the samples output so far (a dict; cost inf after a failure).
+        """
+    @property
+    def pushed(self) -> int:
+        """
+        Samples accepted since reset.
+        """
+    @property
+    def ranges(self) -> numpy.ndarray:
+        ...
+    @property
+    def samples(self) -> int:
+        """
+        Samples output since reset.
+        """
+    @property
+    def status(self) -> str:
+        """
+        'ok', or why the platform could not follow: 'workspace', 'singular', 'diverged', 'error_bound'.
+        """
+def _cueing_batch(plant: Platform, model: Platform, controller: Controller, washout_rows: typing.Any, controller_rows: typing.Any, motions: list, dt: typing.SupportsFloat | typing.SupportsIndex, head: typing.Any = None, hold: bool = True, torque_limit: typing.Any = None, ranges: typing.Any = None, threads: typing.SupportsInt | typing.SupportsIndex = 0, lanes: typing.SupportsInt | typing.SupportsIndex = -1) -> dict:
+    """
+    The cueing cost of every washout row (N, 32) (and controller row (N, G), or None for the controller's
+    gains) on every motion (a list of (force, rate) (n_j, 3) pairs at dt): a dict of cost (N, M) (inf for a
+    failed run or a refused row), status (N lists of M str) and refused (N,). C++ threads, GIL released.
+    """
 def _sampled_trajectory(dt: typing.SupportsFloat | typing.SupportsIndex, u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any) -> Trajectory:
     """
     A Trajectory of kind 'sampled' (held acceleration between samples t_k = k dt).
@@ -746,6 +844,10 @@ def adaptation_gene_bounds(name: str) -> list[tuple[float, float]]:
     """
     (low, high) of each augmentation gene of controller `name`, after the outer loop's genes.
     """
+def canal_state_space(axis: typing.SupportsInt | typing.SupportsIndex) -> tuple:
+    """
+    The canal model T_L T_a s^2 / ((1 + T_L s)(1 + T_S s)(1 + T_a s)) of axis 0 (roll), 1 (pitch) or 2 (yaw) as (A (3, 3), B (3, 1), C (1, 3), D) (vestibular.hpp).
+    """
 def controller_names() -> list[str]:
     """
     Names of every controller the core builds, in order: 'ctc', 'nct', then the augmented ones (docs/adaptive.md).
@@ -753,6 +855,11 @@ def controller_names() -> list[str]:
 def cost_weights(platform: Platform) -> numpy.ndarray:
     """
     The weights w_n of Eq. 39: [1, 1, 1, r, r, r] with r the platform radius [m].
+    """
+def cueing_metrics(dt: typing.SupportsFloat | typing.SupportsIndex, perceived_aircraft: typing.Any, perceived_platform: typing.Any, u: typing.Any, home: typing.Any, ranges: typing.Any, tau: typing.Any, ok: bool) -> dict:
+    """
+    The metrics of a run (cueing.hpp's CueingScore) over (N, 6) series at step dt: a dict of rms_error,
+    false_cue_time, correlation, workspace_used, peak_torque (6,), duration, cost, samples.
     """
 def estimate_count(name: str) -> int:
     """
@@ -762,9 +869,17 @@ def gene_names(kind: str) -> list[str]:
     """
     Names of the genes of 'ctc' (12), 'nct' (16) or an augmented controller (docs/adaptive.md), in order.
     """
+def head_motion(u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any, head: typing.Any, gravity: typing.SupportsFloat | typing.SupportsIndex) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+    """
+    Specific force and angular velocity at the head, pilot's frame: (N, 3) each (cueing.hpp's HeadMotion).
+    """
 def loop_defaults() -> dict:
     """
     The closed loop's defaults (LoopSettings): t_span [s], dt [s], hold, error_bound [m], max_series_bytes.
+    """
+def otolith_state_space() -> tuple:
+    """
+    The otolith model K (1 + tau_a s) / ((1 + tau_L s)(1 + tau_S s)) as (A (2, 2), B (2, 1), C (1, 2), D): x' = A x + B f, perceived = C x + D f (vestibular.hpp).
     """
 def payload_parameter_names() -> list[str]:
     ...
@@ -775,6 +890,11 @@ def payload_parameters(platform: Platform) -> typing.Annotated[numpy.typing.NDAr
 def payload_regressor(platform: Platform, u: typing.Any, u_dot: typing.Any, a: typing.Any) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
     """
     Y (6, 10) with M_p a + h_p = Y theta: the platform's share of Mbar a + hbar (docs/adaptive.md).
+    """
+def perceive(dt: typing.SupportsFloat | typing.SupportsIndex, specific_force: typing.Any, angular_velocity: typing.Any) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+    """
+    The otolith and canal models on (N, 3) series at step dt, from steady state for the first sample
+    (vestibular.hpp's Perception): (perceived_force, perceived_rate), (N, 3) each.
     """
 def simd_info() -> dict:
     """
@@ -790,4 +910,14 @@ def trajectory(name: str, amplitude: typing.Any = None, frequency: typing.Any = 
     t = 0) or "twist" (psi = 0.2 sin(pi t)), about `home` (default u0). amplitude [m or rad] and
     frequency [rad/s] override the scenario's.
     """
+def workspace_ranges(platform: Platform, tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.0001) -> numpy.ndarray:
+    """
+    Pure-axis ranges about home, (6, 2) [lower < 0, upper > 0] per pose axis [m, rad]: bisection on
+    inverse kinematics along each axis of u alone, up to 1 m or 1 rad, to `tolerance`.
+    """
+CANAL: dict = {'T_L': (6.1, 5.3, 10.2), 'T_S': 0.1, 'T_a': 30.0}
+CHANNELS: tuple = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
+OTOLITH: dict = {'K': 0.4, 'tau_a': 13.2, 'tau_L': 5.33, 'tau_S': 0.66}
+POSE_AXES: tuple = ('x (surge)', 'y (sway)', 'z (heave)', 'theta (pitch)', 'phi (roll)', 'psi (yaw)')
+THRESHOLDS: tuple = (0.17, 0.17, 0.28, 0.05235987755982989, 0.06283185307179587, 0.04537856055185257)
 __version__: str

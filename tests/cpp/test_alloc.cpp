@@ -2,6 +2,7 @@
 // every malloc of the process is counted (the link wraps malloc, calloc, realloc and the test
 // replaces operator new), and the count must not move across the calls.
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
 #include <new>
 
@@ -9,6 +10,7 @@
 #include "hexapilot/batch.hpp"
 #include "hexapilot/lanes.hpp"
 #include "hexapilot/loop.hpp"
+#include "hexapilot/pipeline.hpp"
 #include "hexapilot/washout.hpp"
 
 namespace {
@@ -247,6 +249,46 @@ TEST(NoAllocation, TheLanesKeepNoPerSampleTable) {
     };
     EXPECT_EQ(bytes(0.05, false), bytes(1.0, false)) << "width " << w;
     EXPECT_EQ(bytes(0.05, true), bytes(1.0, true)) << "width " << w;
+  }
+}
+
+TEST(NoAllocation, CueingPipelineStepsAllocateNothing) {
+  // Reset, push, pop and finish of the pipeline (simulated and measured platform), and its stages
+  // on their own, after construction: the count must not move.
+  const Platform p;
+  const Controller ctc(p, Gains());
+  auto sample = [](int k) {
+    AircraftSample s;
+    const double t = k * 1e-3;
+    s.force = Vec3(0.5 * std::sin(t), 0.3 * std::cos(2 * t), 9.81 + std::sin(3 * t));
+    s.rate = Vec3(0.05 * std::sin(t), 0.04 * std::cos(t), 0.03 * std::sin(2 * t));
+    return s;
+  };
+  for (bool hold : {true, false}) {
+    PipelineSettings s;
+    s.loop.hold = hold;
+    CueingPipeline pipe(p, ctc, WashoutParams(), s);
+    PipelineSettings ms = s;
+    ms.source = PlantSource::measured;
+    CueingPipeline meas(p, ctc, WashoutParams(), ms);
+    CueingSample o;
+    const long before = g_allocations;
+    for (int run = 0; run < 2; ++run) {
+      pipe.reset(sample(0));
+      meas.reset(sample(0));
+      for (int k = 1; k < 300; ++k) {
+        pipe.push(sample(k));
+        while (pipe.pop(o)) {
+          meas.push(sample(k), PlantState{o.u, o.u_dot, o.u_ddot});
+          meas.pop(o);
+        }
+      }
+      pipe.finish();
+      while (pipe.pop(o)) {}
+      const CueingMetrics m = pipe.metrics();
+      EXPECT_TRUE(std::isfinite(m.cost));
+    }
+    EXPECT_EQ(g_allocations - before, 0) << "hold " << hold;
   }
 }
 

@@ -3,7 +3,10 @@
 // Tustin sections against the bilinear recursion's closed form and the vestibular models against
 // their continuous-time step responses; the head motion against finite differences of the head
 // point; the metrics against their two-pass formulas over stored series; the workspace ranges
-// against inverse kinematics.
+// against inverse kinematics. The pipeline stepped a sample at a time against the route over
+// whole series (run_washout, simulate on its sampled trajectory, the stages over the stored
+// series), its refusals and failures, the measured source, and the batch in lanes against the
+// scalar loop and one pipeline.
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -11,7 +14,10 @@
 #include <vector>
 
 #include "common.hpp"
+#include "hexapilot/batch.hpp"
 #include "hexapilot/cueing.hpp"
+#include "hexapilot/loop.hpp"
+#include "hexapilot/pipeline.hpp"
 #include "hexapilot/vestibular.hpp"
 #include "hexapilot/washout.hpp"
 
@@ -322,6 +328,243 @@ TEST(WorkspaceRanges, BoundTheReachablePureAxisPoses) {
       }
   }
   EXPECT_THROW(workspace_ranges(Platform(), 0.0), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace hexapilot::test
+
+// --- The pipeline -------------------------------------------------------------------------------
+
+namespace hexapilot::test {
+namespace {
+
+Controller default_ctc(const Platform& p) { return Controller(p, Gains()); }
+
+PipelineSettings pipeline_settings(bool hold) {
+  PipelineSettings s;
+  s.loop.dt = 1e-3;
+  s.loop.hold = hold;
+  return s;
+}
+
+// The route over whole series: the washout over the series (run_washout), its sampled trajectory
+// through simulate from rest at its first pose, then head motion, perception and the score over
+// the stored series.
+struct SeriesRoute {
+  WashoutSeries wo;
+  Series loop;
+  Metrics run;
+  std::vector<Vec3> pf, pw;
+  CueingMetrics metrics;
+};
+
+SeriesRoute series_route(const Platform& p, const std::vector<AircraftSample>& s, bool hold) {
+  SeriesRoute r;
+  r.wo = series_of(WashoutParams(), s, 1e-3);
+  const Trajectory traj = washout_trajectory(r.wo, 1e-3);
+  LoopSettings ls;
+  ls.dt = 1e-3, ls.hold = hold, ls.t_span = (s.size() - 1) * 1e-3;
+  ls.use_start = true, ls.start_u = r.wo.u.row(0).transpose(), ls.start_u_dot.setZero();
+  r.run = simulate(p, default_ctc(p), traj, ls, &r.loop);
+  const HeadMotion head(default_head(), p.params().gravity);
+  vestibular::Perception pa(1e-3), ps(1e-3);
+  CueingScore score(p.params().home_pose, workspace_ranges(p), 1e-3);
+  for (int k = 0; k < r.run.samples; ++k) {
+    Vec3 f, w, a1, a2, b1, b2;
+    head.evaluate(r.loop.u.row(k), r.loop.u_dot.row(k), r.loop.u_ddot.row(k), f, w);
+    if (k == 0) pa.reset(s[0].force, s[0].rate), ps.reset(f, w);
+    pa.step(s[k].force, s[k].rate, a1, a2);
+    ps.step(f, w, b1, b2);
+    r.pf.push_back(b1), r.pw.push_back(b2);
+    Vec6 x, y;
+    x << a1, a2;
+    y << b1, b2;
+    score.add(x, y, r.loop.u.row(k), r.loop.tau.row(k));
+  }
+  r.metrics = score.result(r.run.status == RunStatus::ok);
+  return r;
+}
+
+std::vector<CueingSample> stream(CueingPipeline& p, const std::vector<AircraftSample>& s) {
+  std::vector<CueingSample> out;
+  EXPECT_EQ(p.reset(s[0]), PipelineStatus::ok);
+  CueingSample o;
+  for (size_t k = 1; k < s.size() && !p.ended(); ++k) {
+    p.push(s[k]);
+    while (p.pop(o)) out.push_back(o);
+  }
+  if (!p.ended()) p.finish();
+  while (p.pop(o)) out.push_back(o);
+  return out;
+}
+
+TEST(Pipeline, StreamingEqualsTheRouteOverWholeSeries) {
+  const Platform p(preset_params("prototype"));
+  const std::vector<AircraftSample> s = manoeuvre(2001, 1e-3);
+  for (bool hold : {true, false}) {
+    const SeriesRoute r = series_route(p, s, hold);
+    ASSERT_EQ(r.run.status, RunStatus::ok);
+    CueingPipeline pipe(p, default_ctc(p), WashoutParams(), pipeline_settings(hold));
+    EXPECT_EQ(pipe.latency(), hold ? 1 : 2);
+    const std::vector<CueingSample> out = stream(pipe, s);
+    ASSERT_EQ(static_cast<int>(out.size()), r.run.samples);
+    // Round-off apart: the trajectory evaluates sample k at t_k through t_k - k dt, which its
+    // fused multiply-add leaves at the product's rounding (1e-19 s) instead of 0; without hold the
+    // loop's mid-step reference is the quadratic at dt / 2 exactly (ReferenceSegment::held) where
+    // the trajectory takes (t_k + dt / 2) - t_k. Tolerances relative to each vector's magnitude
+    // (at least 1 in SI units).
+    const double tol = hold ? 1e-12 : 1e-11;
+    for (size_t k = 0; k < out.size(); ++k) {
+      const CueingSample& o = out[k];
+      ASSERT_EQ(o.k, static_cast<long>(k));
+      ASSERT_EQ(o.reference.u, Vec6(r.wo.u.row(k).transpose())) << k;
+      ASSERT_EQ(o.reference.u_ddot, Vec6(r.wo.u_ddot.row(k).transpose())) << k;
+      ASSERT_EQ(o.trace.tilt[0], r.wo.tilt(k, 0));
+      auto near = [&](const auto& a, const auto& b) {
+        return (a - b).cwiseAbs().maxCoeff() <= tol * std::max(1.0, b.cwiseAbs().maxCoeff());
+      };
+      ASSERT_TRUE(near(o.u, Vec6(r.loop.u.row(k).transpose()))) << k;
+      ASSERT_TRUE(near(o.u_dot, Vec6(r.loop.u_dot.row(k).transpose()))) << k;
+      ASSERT_TRUE(near(o.u_ddot, Vec6(r.loop.u_ddot.row(k).transpose())))
+          << k << " hold " << hold << " " << (o.u_ddot - Vec6(r.loop.u_ddot.row(k).transpose())).transpose()
+          << " / " << r.loop.u_ddot.row(k);
+      ASSERT_TRUE(near(o.tau, Vec6(r.loop.tau.row(k).transpose()))) << k;
+      ASSERT_TRUE(near(o.perceived_platform_force, r.pf[k])) << k;
+      ASSERT_TRUE(near(o.perceived_platform_rate, r.pw[k])) << k;
+    }
+    const CueingMetrics m = pipe.metrics();
+    EXPECT_NEAR(m.cost, r.metrics.cost, 1e-12 * r.metrics.cost);
+    EXPECT_EQ(m.false_cue_time, r.metrics.false_cue_time);
+    // run_cueing over the series is the same stream.
+    std::vector<double> f, w;
+    for (const AircraftSample& x : s)
+      for (int i = 0; i < 3; ++i) f.push_back(x.force[i]), w.push_back(x.rate[i]);
+    CueingPipeline again(p, default_ctc(p), WashoutParams(), pipeline_settings(hold));
+    CueingSeries series;
+    const CueingRun run = run_cueing(again, f.data(), w.data(), static_cast<int>(s.size()), &series);
+    EXPECT_EQ(run.metrics.cost, m.cost);
+    for (size_t k = 0; k < out.size(); ++k) ASSERT_EQ(Vec6(series.u.row(k).transpose()), out[k].u);
+  }
+}
+
+TEST(Pipeline, RefusesANonFiniteSampleAndKeepsItsState) {
+  const Platform p(preset_params("prototype"));
+  const std::vector<AircraftSample> s = manoeuvre(600, 1e-3);
+  CueingPipeline clean(p, default_ctc(p), WashoutParams(), pipeline_settings(true));
+  const std::vector<CueingSample> expected = stream(clean, s);
+  CueingPipeline pipe(p, default_ctc(p), WashoutParams(), pipeline_settings(true));
+  CueingSample o;
+  EXPECT_EQ(pipe.push(s[1]), PipelineStatus::not_reset);
+  pipe.reset(s[0]);
+  std::vector<CueingSample> out;
+  for (size_t k = 1; k < s.size(); ++k) {
+    if (k == 250) {
+      AircraftSample bad = s[k];
+      bad.rate[0] = NAN;
+      EXPECT_EQ(pipe.push(bad), PipelineStatus::non_finite_input);
+      EXPECT_EQ(pipe.pushed(), 250);
+      EXPECT_FALSE(pipe.pop(o));
+    }
+    ASSERT_EQ(pipe.push(s[k]), PipelineStatus::ok);
+    while (pipe.pop(o)) out.push_back(o);
+  }
+  pipe.finish();
+  while (pipe.pop(o)) out.push_back(o);
+  ASSERT_EQ(out.size(), expected.size());
+  for (size_t k = 0; k < out.size(); ++k)
+    ASSERT_EQ(out[k].perceived_platform_force, expected[k].perceived_platform_force);
+  EXPECT_EQ(pipe.metrics().cost, clean.metrics().cost);
+  EXPECT_EQ(pipe.push(s[0]), PipelineStatus::ended);
+  EXPECT_EQ(pipe.push(s[0], PlantState()), PipelineStatus::wrong_source);
+  PipelineSettings bad = pipeline_settings(true);
+  bad.loop.dt = 0.5;  // above the washout's tilt servo time
+  EXPECT_THROW(CueingPipeline(p, default_ctc(p), WashoutParams(), bad), std::invalid_argument);
+  bad = pipeline_settings(true);
+  bad.head[0] = INFINITY;
+  EXPECT_THROW(CueingPipeline(p, default_ctc(p), WashoutParams(), bad), std::invalid_argument);
+}
+
+TEST(Pipeline, ARunThePlatformCannotFollowEndsWithItsStatusAndAxis) {
+  const Platform p(preset_params("prototype"));
+  std::vector<AircraftSample> s(3001);
+  for (int k = 0; k < 3001; ++k) s[k].force = Vec3(0.0, 0.0, g + (k > 300 ? 6.0 : 0.0));
+  WashoutParams w;
+  w.force_scale.setConstant(1.0), w.force_limit.setConstant(5.0);
+  w.hp_frequency.setConstant(0.5), w.hp_break.setConstant(0.1);
+  CueingPipeline pipe(p, default_ctc(p), w, pipeline_settings(true));
+  const std::vector<CueingSample> out = stream(pipe, s);
+  ASSERT_NE(pipe.status(), RunStatus::ok);
+  EXPECT_TRUE(pipe.ended());
+  EXPECT_EQ(pipe.failed().axis, 2);  // heave
+  EXPECT_EQ(static_cast<long>(out.size()), pipe.samples());
+  EXPECT_LT(out.size(), s.size());
+  EXPECT_EQ(pipe.metrics().cost, INFINITY);
+  const std::string msg = pipe.message();
+  EXPECT_NE(msg.find("z (heave) ran out"), std::string::npos) << msg;
+  EXPECT_EQ(pipe.push(s[0]), PipelineStatus::ended);
+}
+
+TEST(Pipeline, AMeasuredPlatformIsScoredAsTheSimulatedOne) {
+  const Platform p(preset_params("full_scale"));
+  const std::vector<AircraftSample> s = manoeuvre(1500, 1e-3);
+  CueingPipeline sim(p, default_ctc(p), WashoutParams(), pipeline_settings(true));
+  const std::vector<CueingSample> expected = stream(sim, s);
+  PipelineSettings ms = pipeline_settings(true);
+  ms.source = PlantSource::measured;
+  CueingPipeline meas(p, default_ctc(p), WashoutParams(), ms);
+  meas.reset(s[0]);
+  EXPECT_EQ(meas.push(s[1]), PipelineStatus::wrong_source);
+  CueingSample o;
+  for (size_t k = 1; k <= s.size(); ++k) {
+    const CueingSample& e = expected[k - 1];
+    PlantState st{e.u, e.u_dot, e.u_ddot};
+    ASSERT_EQ(k < s.size() ? meas.push(s[k], st) : meas.finish(st), PipelineStatus::ok);
+    ASSERT_TRUE(meas.pop(o));
+    ASSERT_EQ(o.perceived_platform_force, e.perceived_platform_force) << k;
+    ASSERT_LE((o.tau - e.tau).cwiseAbs().maxCoeff(), 1e-9 * e.tau.cwiseAbs().maxCoeff()) << k;
+  }
+  EXPECT_NEAR(meas.metrics().cost, sim.metrics().cost, 1e-12 * sim.metrics().cost);
+}
+
+TEST(CueingBatch, LanesEqualTheScalarLoopAndOnePipeline) {
+  const Platform p(preset_params("prototype"));
+  const std::vector<AircraftSample> a = manoeuvre(1200, 1e-3), b = manoeuvre(700, 1e-3);
+  std::vector<double> fa, wa, fb, wb;
+  for (const AircraftSample& x : a)
+    for (int i = 0; i < 3; ++i) fa.push_back(x.force[i]), wa.push_back(x.rate[i]);
+  for (const AircraftSample& x : b)
+    for (int i = 0; i < 3; ++i) fb.push_back(x.force[i] * 0.7), wb.push_back(-x.rate[i]);
+  const std::vector<CueingMotion> motions = {{fa.data(), wa.data(), 1200}, {fb.data(), wb.data(), 700}};
+  // Nine rows: the defaults, eight varied ones, one refused (a negative frequency).
+  std::vector<double> rows;
+  double v[kWashoutParameters];
+  for (int r = 0; r < 10; ++r) {
+    WashoutParams w;
+    w.hp_frequency *= 1.0 + 0.1 * r, w.force_scale.x() = 0.2 + 0.05 * r, w.rot_frequency *= 0.5 + 0.2 * r;
+    if (r == 7) w.hp_break.y() = -1.0;
+    washout_to_vector(w, v);
+    rows.insert(rows.end(), v, v + kWashoutParameters);
+  }
+  const Controller ctc = default_ctc(p);
+  const PipelineSettings s = pipeline_settings(true);
+  const CueingBatchResult lanes =
+      cueing_batch(p, p, ctc, rows.data(), nullptr, 10, motions, s, 2, kLanesBest);
+  const CueingBatchResult scalar = cueing_batch(p, p, ctc, rows.data(), nullptr, 10, motions, s, 1, kScalar);
+  for (int r = 0; r < 10; ++r) {
+    EXPECT_EQ(lanes.refused[r], r == 7);
+    for (int j = 0; j < 2; ++j) {
+      const double c = lanes.cost[r * 2 + j];
+      if (r == 7) {
+        EXPECT_EQ(c, INFINITY);
+        EXPECT_EQ(scalar.cost[r * 2 + j], INFINITY);
+        continue;
+      }
+      EXPECT_NEAR(c, scalar.cost[r * 2 + j], 1e-12 * c) << r << " " << j;
+      CueingPipeline one(p, ctc, washout_from_vector(rows.data() + r * kWashoutParameters), s);
+      const CueingRun run = run_cueing(one, motions[j].force, motions[j].rate, motions[j].samples);
+      EXPECT_EQ(scalar.cost[r * 2 + j], run.metrics.cost) << r << " " << j;
+    }
+  }
 }
 
 }  // namespace

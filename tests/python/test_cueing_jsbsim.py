@@ -81,7 +81,7 @@ def test_bench_cueing_smoke(capsys, tmp_path, monkeypatch):
     spec.loader.exec_module(module)
     assert module.main(["--quick"]) == 0
     out = capsys.readouterr().out
-    assert "| washout + loop |" in out and "runs/s" in out
+    assert "| cue() |" in out and "runs/s" in out and "target at most x1.2" in out
 
 
 def test_takeoff_push_is_cued_by_a_rate_limited_nose_up_tilt(tmp_path, monkeypatch):

@@ -37,13 +37,15 @@ def _motion(kind="surge", duration=2.0):
 
 
 def test_cost_equals_cue_cost():
-    """The problem's cost (shared aircraft side, threads) is cue()'s for the same washout, to the
-    bit: one chain (cueing.chain.wash and follow), its per-problem caches change nothing."""
+    """The problem's cost (the C++ batch, threads) is cue()'s for the same washout: to the bit on
+    the scalar loop (one pipeline, cueing_batch runs it), to round-off in the SIMD lanes."""
     ms = {"surge": _motion("surge"), "sway": _motion("sway")}
-    pr = CueingProblem(ms, genes=GENES, dt=DT, threads=2)
+    pr = CueingProblem(ms, genes=GENES, dt=DT, threads=2, lanes=0)
     rng = np.random.default_rng(4)
     genes = np.vstack([pr.default_genes(), rng.uniform(pr.bounds.lower, pr.bounds.upper, (3, 5))])
     per = pr.evaluate_per_motion(genes)
+    lanes = CueingProblem(ms, genes=GENES, dt=DT, threads=2).evaluate_per_motion(genes)
+    np.testing.assert_allclose(lanes, per, rtol=1e-12, atol=0)
     for i, g in enumerate(genes):
         vec = cu.ClassicalWashout().to_vector()
         names = list(cu.ClassicalWashout.parameter_names)

@@ -117,14 +117,16 @@ def test_only_the_extension_is_imported_through_the_package_root():
 
 def test_importing_a_scenario_loads_neither_deap_nor_scipy_signal():
     """Reading a scenario needs neither the GA (DEAP) nor the vestibular filters
-    (scipy.signal); a cueing scenario loads the cueing domain, and the GA is loaded to tune."""
+    (scipy.signal); a cueing scenario loads the cueing domain (its pipeline is C++: still no
+    scipy.signal), and the GA is loaded to tune."""
     code = (
         "import sys; from hexapilot import scenario; scenario.load_scenario('path1'); "
         "print('deap' in sys.modules, 'scipy.signal' in sys.modules); "
-        "scenario.load_scenario('cue_f16_doublet'); print('scipy.signal' in sys.modules); "
+        "scenario.load_scenario('cue_f16_doublet'); "
+        "print('hexapilot.cueing' in sys.modules, 'scipy.signal' in sys.modules); "
         "from hexapilot import tuning; tuning.tune; print('deap' in sys.modules)"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
     ).stdout.split()
-    assert out == ["False", "False", "True", "True"]
+    assert out == ["False", "False", "True", "False", "True"]

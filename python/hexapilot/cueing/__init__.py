@@ -1,5 +1,5 @@
 """Motion cueing: an aircraft's motion, through the classical washout and the closed loop, to what
-the pilot perceives on the platform (docs/cueing.md)."""
+the pilot perceives on the platform, one C++ pipeline stepped a sample at a time (docs/cueing.md)."""
 
 from hexapilot._core import ClassicalWashout  # noqa: F401
 from hexapilot.cueing.chain import (  # noqa: F401
@@ -27,3 +27,4 @@ from hexapilot.cueing.omct import (  # noqa: F401
     run_omct,
 )
 from hexapilot.cueing.perception import CHANNELS, THRESHOLDS, perceive  # noqa: F401
+from hexapilot.cueing.pipeline import Pipeline  # noqa: F401

@@ -1,5 +1,8 @@
-"""The whole chain: aircraft motion -> classical washout (C++) -> closed loop (C++) -> the motion at
-the pilot's head -> vestibular models -> metrics (docs/cueing.md)."""
+"""The whole chain: aircraft motion -> classical washout -> closed loop -> the motion at the pilot's
+head -> vestibular models -> metrics, one C++ pipeline stepped a sample at a time
+(cpp/include/hexapilot/pipeline.hpp; docs/cueing.md, "The pipeline"). :func:`cue` runs it over a
+recorded motion; :class:`hexapilot.cueing.pipeline.Pipeline` steps it from Python and
+:class:`hexapilot.tuning.cueing.CueingProblem` runs its C++ batch."""
 
 from __future__ import annotations
 
@@ -9,11 +12,10 @@ import numpy as np
 
 from hexapilot import _core
 from hexapilot.controllers import CTC
-from hexapilot.cueing.head import DEFAULT_HEAD, head_motion
-from hexapilot.cueing.metrics import POSE_AXES, CueingMetrics, cueing_metrics
+from hexapilot.cueing.head import DEFAULT_HEAD
+from hexapilot.cueing.metrics import POSE_AXES, CueingMetrics
 from hexapilot.cueing.motion import AircraftMotion
-from hexapilot.cueing.perception import perceive
-from hexapilot.simulation import LOOP_DEFAULTS, simulate
+from hexapilot.simulation import LOOP_DEFAULTS
 
 #: The default controller: CTC with kv = 60 /s, kp = 900 /s^2 on every axis (critically damped
 #: error dynamics at 30 rad/s, the gains of the C++ loop tests).
@@ -97,6 +99,30 @@ def workspace_ranges(platform, tol: float = 1e-4) -> np.ndarray:
     return _core.workspace_ranges(platform, tol)
 
 
+#: The series of a :class:`CueingResult`, as the core's run returns them.
+_SERIES = (
+    "t",
+    "u",
+    "u_dot",
+    "u_ddot",
+    "u_d",
+    "u_d_dot",
+    "u_d_ddot",
+    "tau",
+    "aircraft_force",
+    "aircraft_rate",
+    "platform_force",
+    "platform_rate",
+    "perceived_aircraft_force",
+    "perceived_aircraft_rate",
+    "perceived_platform_force",
+    "perceived_platform_rate",
+    "tilt",
+    "tilt_rate",
+    "tilt_target",
+)
+
+
 @dataclass
 class CueingResult:
     """One cueing run; series have one row per loop sample (cut at a failure).
@@ -169,174 +195,6 @@ class CueingResult:
         )
 
 
-@dataclass(frozen=True)
-class PreparedMotion:
-    """The aircraft's side of the chain at one step, computed once per motion and step (a
-    tuning problem keeps one per manoeuvre).
-
-    Attributes
-    ----------
-    t : ndarray (n,)
-        Sample times from 0 [s] (``AircraftMotion.resample``).
-    force, rate : ndarray (n, 3)
-        The aircraft's specific force [m/s^2] and angular velocity [rad/s] at the head, pilot's
-        frame.
-    perceived : ndarray (n, 6)
-        What the pilot would perceive of them: otolith (3), then canals (3).
-    """
-
-    t: np.ndarray
-    force: np.ndarray
-    rate: np.ndarray
-    perceived: np.ndarray
-
-
-def prepare_motion(motion: AircraftMotion, dt: float) -> PreparedMotion:
-    """The aircraft's side of the chain: ``motion`` resampled at ``dt`` and perceived.
-
-    Parameters
-    ----------
-    motion : AircraftMotion
-        The aircraft's motion at the pilot's head (pilot's frame).
-    dt : float
-        The step [s].
-    """
-    tk, f, w = motion.resample(dt)
-    perceived = np.hstack(perceive(tk, f, w)) if tk.size >= 2 else np.zeros((tk.size, 6))
-    return PreparedMotion(t=tk, force=f, rate=w, perceived=perceived)
-
-
-def wash(prepared: PreparedMotion, washout, platform, dt: float, home: np.ndarray) -> dict:
-    """The classical washout (C++) on the prepared motion: its sampled reference and tilt.
-
-    Parameters
-    ----------
-    prepared : PreparedMotion
-        The aircraft's side (:func:`prepare_motion`).
-    washout : ClassicalWashout
-        The washout.
-    platform : Platform
-        The platform (its gravity).
-    dt : float
-        The step [s].
-    home : ndarray (6,)
-        The platform's home pose [m, rad].
-
-    Raises
-    ------
-    ValueError
-        A washout the core refuses.
-    """
-    return _core._washout(washout, home, platform.gravity, dt, prepared.force, prepared.rate)
-
-
-@dataclass
-class ChainRun:
-    """The platform's side of one run of the chain (:func:`follow`).
-
-    Attributes
-    ----------
-    run : SimulationResult
-        The closed loop on the washout's reference, from rest at its first pose.
-    platform_force, platform_rate : ndarray (N, 3)
-        The platform's motion at the head (from the achieved motion).
-    perceived_aircraft, perceived_platform : ndarray (N, 6)
-        Both perceived (otolith, then canals), cut at the loop's last sample.
-    metrics : CueingMetrics
-    """
-
-    run: object
-    platform_force: np.ndarray
-    platform_rate: np.ndarray
-    perceived_aircraft: np.ndarray
-    perceived_platform: np.ndarray
-    metrics: CueingMetrics
-
-
-def follow(
-    prepared: PreparedMotion,
-    wo: dict,
-    platform,
-    controller,
-    *,
-    dt: float,
-    head,
-    hold: bool,
-    torque_limit,
-    home: np.ndarray,
-    ranges: np.ndarray,
-) -> ChainRun:
-    """The closed loop (C++) on the washout's reference, the motion at the head, both
-    perceptions and the metrics: the chain after the washout, the same for :func:`cue` and a
-    tuning problem.
-
-    Parameters
-    ----------
-    prepared : PreparedMotion
-        The aircraft's side.
-    wo : dict
-        The washout's output (:func:`wash`).
-    platform : Platform
-        The plant (and by default the controller's model).
-    controller : CTC or NCT
-        The controller.
-    dt : float
-        The step [s].
-    head : array_like (3,)
-        The head point in the platform's frame [m].
-    hold : bool
-        Controller sampled and held per step.
-    torque_limit : float or (6,) or None
-        Saturate crank torques [N m].
-    home : ndarray (6,)
-        The platform's home pose [m, rad].
-    ranges : ndarray (6, 2)
-        Pure-axis workspace ranges (:func:`workspace_ranges`).
-    """
-    res = simulate(
-        platform,
-        controller,
-        wo["trajectory"],
-        t_span=(prepared.t.size - 1) * dt,
-        dt=dt,
-        start=(wo["u"][0], np.zeros(6)),
-        hold=hold,
-        torque_limit=torque_limit,
-    )
-    n = res.t.size
-    f_pl, w_pl = head_motion(platform, res.u, res.u_dot, res.u_ddot, head)
-    if n >= 2:
-        perceived_aircraft = prepared.perceived[:n]
-        perceived_platform = np.hstack(perceive(res.t, f_pl, w_pl))
-    else:
-        perceived_aircraft = np.zeros((n, 6))
-        perceived_platform = np.zeros((n, 6))
-    metrics = cueing_metrics(
-        res.t,
-        perceived_aircraft,
-        perceived_platform,
-        res.u,
-        home,
-        ranges,
-        res.tau,
-        res.status == "ok",
-    )
-    return ChainRun(res, f_pl, w_pl, perceived_aircraft, perceived_platform, metrics)
-
-
-def _shares(u_row, home, ranges):
-    d = np.asarray(u_row) - home
-    return np.where(d >= 0.0, d / ranges[:, 1], d / ranges[:, 0]), d
-
-
-def _failed_axis(u_achieved, u_commanded, home, ranges):
-    """The pose axis that ran out: the largest share of its range, achieved or commanded."""
-    sa, da = _shares(u_achieved, home, ranges)
-    sc, dc = _shares(u_commanded, home, ranges)
-    i = int(np.argmax(np.maximum(sa, sc)))
-    return POSE_AXES[i], (float(sa[i]), float(da[i])), (float(sc[i]), float(dc[i]))
-
-
 def cue(
     motion: AircraftMotion,
     washout=None,
@@ -386,35 +244,17 @@ def cue(
     if not (np.isfinite(dt) and dt > 0.0):
         raise ValueError(f"dt must be > 0 s, got {dt}")
     head = DEFAULT_HEAD if head is None else head
-    home = np.asarray(platform.home_pose, dtype=float)
-    ranges = workspace_ranges(platform) if ranges is None else np.asarray(ranges, dtype=float)
+    if ranges is not None:
+        ranges = np.asarray(ranges, dtype=float)
 
-    # The aircraft's side, the washout (C++), then the loop (C++) on its sampled reference, from
-    # rest at u_d(0), the motion at the head and both perceptions.
-    prepared = prepare_motion(motion, dt)
-    wo = wash(prepared, washout, platform, dt, home)
-    chain = follow(
-        prepared,
-        wo,
-        platform,
-        controller,
-        dt=dt,
-        head=head,
-        hold=hold,
-        torque_limit=torque_limit,
-        home=home,
-        ranges=ranges,
+    # The pipeline over the resampled motion, a sample at a time in C++: the washout, the loop
+    # from rest at u_d(0), the motion at the head, both perceptions and the metrics.
+    _, f_air, w_air = motion.resample(dt)
+    pipeline = _core.CueingPipeline(
+        platform, controller, washout, dt, head, hold, torque_limit, ranges, "simulated"
     )
-    res = chain.run
-    n = res.t.size
-    failed_axis, message = None, res.message
-    if res.status != "ok":
-        k = min(n, prepared.t.size - 1)  # the command of the step that failed
-        failed_axis, (sa, da), (sc, dc) = _failed_axis(res.u[-1], wo["u"][k], home, ranges)
-        message = (
-            f"{res.status} at t = {res.failure_time:.3f} s: {failed_axis} ran out, at {da:+.4g} from home "
-            f"({100 * sa:.0f}% of its range) with {dc:+.4g} ({100 * sc:.0f}%) commanded; {res.message}"
-        )
+    d = pipeline.run(f_air, w_air)
+    failed_axis = None if d["failed_axis"] is None else POSE_AXES[d["failed_axis"]]
     settings = {
         "dt": dt,
         "hold": hold,
@@ -427,29 +267,11 @@ def cue(
         "source": dict(motion.source),
     }
     return CueingResult(
-        status=res.status,
+        status=d["status"],
         failed_axis=failed_axis,
-        message=message,
-        t=res.t,
-        u=res.u,
-        u_dot=res.u_dot,
-        u_ddot=res.u_ddot,
-        u_d=res.u_d,
-        u_d_dot=res.u_d_dot,
-        u_d_ddot=res.u_d_ddot,
-        tau=res.tau,
-        aircraft_force=prepared.force[:n],
-        aircraft_rate=prepared.rate[:n],
-        platform_force=chain.platform_force,
-        platform_rate=chain.platform_rate,
-        perceived_aircraft_force=chain.perceived_aircraft[:, :3],
-        perceived_aircraft_rate=chain.perceived_aircraft[:, 3:],
-        perceived_platform_force=chain.perceived_platform[:, :3],
-        perceived_platform_rate=chain.perceived_platform[:, 3:],
-        tilt=wo["tilt"][:n],
-        tilt_rate=wo["tilt_rate"][:n],
-        tilt_target=wo["tilt_target"][:n],
-        ranges=ranges,
-        metrics=chain.metrics,
+        message=d["message"],
+        **{k: d[k] for k in _SERIES},
+        ranges=pipeline.ranges,
+        metrics=CueingMetrics.from_core(d["metrics"]),
         settings=settings,
     )

@@ -11,15 +11,11 @@ time with a false cue), exactly what :func:`hexapilot.cueing.cue` reports; over 
 manoeuvres the costs are combined by ``aggregate``. A run that leaves the workspace, meets a
 singular pose, diverges, or any washout or controller the core refuses, costs inf.
 
-Why not :func:`hexapilot.simulate_batch` and its SIMD lanes: those run many gene vectors of a
-controller along *one* reference trajectory, and here every individual's washout makes its own
-reference. Each evaluation runs the chain of :func:`hexapilot.cueing.cue` itself
-(:func:`~hexapilot.cueing.chain.wash` and :func:`~hexapilot.cueing.chain.follow`: one C++
-washout run and one C++ closed loop, both releasing the GIL, then the head's motion, the
-platform's perception and the metrics in NumPy), on a pool of threads
-(:func:`hexapilot.simulation.map_threads`); the aircraft's side
-(:func:`~hexapilot.cueing.chain.prepare_motion`), the home pose and the workspace ranges are
-computed once per problem.
+Each evaluation is one run of the C++ cueing pipeline (cpp/include/hexapilot/pipeline.hpp,
+``cueing_batch``): every gene vector on every manoeuvre, on the core's threads with the GIL
+released, the closed loop in SIMD lanes (one lane per run: each individual's washout makes its
+own reference), the washout, head motion, perception and metrics beside it a sample at a time;
+the resampled motions and the workspace ranges are computed once per problem.
 
 Search bounds (:data:`hexapilot.genes.CUEING_BOUNDS`, per field of ``ClassicalWashout``; every axis of a
 per-axis field gets the same) lie inside the validity bounds of
@@ -39,12 +35,12 @@ import numpy as np
 
 from hexapilot import _core
 from hexapilot.controllers import controller_from_genes
-from hexapilot.cueing.chain import DEFAULT_GAINS, follow, prepare_motion, wash, workspace_ranges
+from hexapilot.cueing.chain import DEFAULT_GAINS, workspace_ranges
 from hexapilot.cueing.head import DEFAULT_HEAD
 from hexapilot.cueing.motion import AircraftMotion
 from hexapilot.genes import GeneBounds, check_controller, cueing_bounds
 from hexapilot.params_io import platform_from_dict, platform_to_dict
-from hexapilot.simulation import LOOP_DEFAULTS, map_threads
+from hexapilot.simulation import LOOP_DEFAULTS
 from hexapilot.tuning.problem import AGGREGATES, aggregate_costs
 
 __all__ = [
@@ -117,6 +113,10 @@ class CueingProblem:
         How the manoeuvres' costs combine.
     threads : int, optional
         Worker threads (None: all cores). Costs do not depend on it.
+    lanes : int
+        The loop's kernel: -1 (default) the widest SIMD lanes this CPU runs, 0 the scalar loop,
+        or a lane width 2, 4 or 8 (as :func:`hexapilot.simulate_batch`). Costs equal the
+        scalar loop's to round-off.
     """
 
     motions: Any
@@ -133,6 +133,7 @@ class CueingProblem:
     torque_limit: float | None = None
     aggregate: str = "mean"
     threads: int | None = None
+    lanes: int = -1
 
     def __post_init__(self) -> None:
         if isinstance(self.motions, AircraftMotion):
@@ -183,9 +184,9 @@ class CueingProblem:
                     f"gene 'tilt_servo_time': lower bound {lo:g} s is below the step dt = "
                     f"{self.dt:g} s (the servo needs 1/k_r >= dt)"
                 )
-        self._home = np.asarray(self.platform.home_pose, dtype=float)
         self._ranges = workspace_ranges(self.platform)
-        self._prepared = [prepare_motion(m, self.dt) for m in self.motions]
+        self._base = controller_from_genes(self.controller, self.platform, self.controller_genes)
+        self._motions = [tuple(m.resample(self.dt)[1:]) for m in self.motions]
 
     # -- genes ------------------------------------------------------------------------------
     @property
@@ -260,36 +261,9 @@ class CueingProblem:
         return controller_from_genes(self.controller, self.platform, cg)
 
     # -- evaluation -------------------------------------------------------------------------
-    def _one(self, genes: np.ndarray, k: int) -> float:
-        """The cost of one gene vector on manoeuvre k: cue()'s chain (:func:`~hexapilot.cueing.
-        chain.wash`, :func:`~hexapilot.cueing.chain.follow`), the aircraft's side, the home pose
-        and the ranges computed once per problem."""
-        p = self._prepared[k]
-        try:
-            washout = self.washout_for(genes)
-            controller = self.controller_for(genes)
-            wo = wash(p, washout, self.platform, self.dt, self._home)
-        except ValueError:
-            return math.inf  # a washout or controller the core refuses
-        chain = follow(
-            p,
-            wo,
-            self.platform,
-            controller,
-            dt=self.dt,
-            head=self.head,
-            hold=self.hold,
-            torque_limit=self.torque_limit,
-            home=self._home,
-            ranges=self._ranges,
-        )
-        if chain.run.status != "ok" or chain.run.t.size != p.t.size:
-            return math.inf
-        cost = chain.metrics.cost
-        return cost if math.isfinite(cost) else math.inf
-
     def evaluate_per_motion(self, genes: np.ndarray) -> np.ndarray:
-        """Cost of each gene vector on each manoeuvre, (N, M); inf for a failed run.
+        """Cost of each gene vector on each manoeuvre, (N, M); inf for a failed run or a washout
+        or controller the core refuses.
 
         Parameters
         ----------
@@ -297,14 +271,25 @@ class CueingProblem:
             Gene vectors in gene order, within the bounds (ValueError naming the gene if not).
         """
         genes = self.bounds.check(genes)
-        jobs = [(i, k) for i in range(len(genes)) for k in range(len(self._prepared))]
-        out = np.full((len(genes), len(self._prepared)), math.inf)
-        costs = map_threads(
-            lambda job: self._one(genes[job[0]], job[1]), jobs, self.threads or None
+        rows = np.tile(np.asarray(self.washout.to_vector(), dtype=float), (len(genes), 1))
+        rows[:, self._washout_index] = genes[:, : self._n_washout]
+        tuned = self.bounds.size > self._n_washout
+        d = _core._cueing_batch(
+            self.platform,
+            self.platform,
+            self._base,
+            rows,
+            np.ascontiguousarray(genes[:, self._n_washout :]) if tuned else None,
+            self._motions,
+            self.dt,
+            self.head,
+            self.hold,
+            self.torque_limit,
+            self._ranges,
+            int(self.threads or 0),
+            int(self.lanes),
         )
-        for (i, k), c in zip(jobs, costs):
-            out[i, k] = c
-        return out
+        return np.asarray(d["cost"], dtype=float)
 
     def evaluate(self, genes: np.ndarray) -> np.ndarray:
         """Cost of each gene vector, combined over the manoeuvres.
@@ -366,6 +351,7 @@ class CueingProblem:
             for n, m in zip(self.names, self.motions)
         ]
         spec["threads"] = self.threads
+        spec["lanes"] = self.lanes
         return spec
 
     @classmethod
@@ -395,4 +381,5 @@ class CueingProblem:
             torque_limit=spec["torque_limit"],
             aggregate=spec["aggregate"],
             threads=spec.get("threads"),
+            lanes=spec.get("lanes", -1),
         )
