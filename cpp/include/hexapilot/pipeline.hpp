@@ -185,7 +185,8 @@ struct CueingMotion {
 // which); costs equal run_cueing's metrics.cost to round-off. On `threads` threads (<= 0: all
 // hardware threads) with the loop in SIMD lanes of width `lanes` (batch.hpp's kLanesBest, kScalar,
 // or 2, 4, 8; lanes run CTC and NCT only and fall back to the scalar loop for an augmented
-// controller). GIL-free C++; each thread owns its pipelines and allocates only at its start.
+// controller). GIL-free C++; in lanes each thread allocates only at its start, on the scalar loop
+// it builds one pipeline per job.
 struct CueingBatchResult {
   std::vector<double> cost;       // rows x motions
   std::vector<RunStatus> status;  // rows x motions (ok for refused rows, see refused)
