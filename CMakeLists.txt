@@ -44,7 +44,8 @@ add_library(hexapilot_core STATIC
   cpp/src/recorder.cpp
   cpp/src/motion_core.cpp
   cpp/src/motion_pipeline.cpp
-  cpp/src/motion_computer.cpp)
+  cpp/src/motion_computer.cpp
+  cpp/src/pipeline.cpp)
 # The cueing stages after the platform round every operation as the NumPy and SciPy reference
 # does (tests/reference/cueing_reference.py): no fused multiply-adds there, so the vestibular
 # filters' slow poles do not accumulate a difference and the compensated sums stay exact.
@@ -117,6 +118,7 @@ if(HEXAPILOT_PYTHON)
     cpp/bindings/bind_platform.cpp
     cpp/bindings/bind_loop.cpp
     cpp/bindings/bind_cueing.cpp
+    cpp/bindings/bind_pipeline.cpp
     cpp/bindings/bind_adaptive.cpp
     cpp/bindings/bind_online.cpp)
   target_link_libraries(_core PRIVATE hexapilot_core)

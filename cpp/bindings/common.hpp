@@ -63,5 +63,6 @@ void init_cueing(py::module_& m);
 void init_adaptive(py::module_& m);
 void init_preset(py::module_& m);
 void init_online(py::module_& m);
+void init_pipeline(py::module_& m);
 
 }  // namespace hexapilot::bindings

@@ -121,4 +121,5 @@ PYBIND11_MODULE(_core, m) {
   init_cueing(m);
   init_preset(m);
   init_online(m);
+  init_pipeline(m);
 }

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['Adaptation', 'CANAL', 'CHANNELS', 'COMMAND_PACKET_SIZE', 'ClassicalWashout', 'Controller', 'ENVELOPE_LIMITS', 'FAULT_CAUSES', 'FGNETFDM_SIZE', 'ForwardKinematicsError', 'HOST_PACKET_SIZE', 'LegMargins', 'Limits', 'MOTION_STATES', 'MotionComputer', 'MotionReplay', 'OTOLITH', 'PACKET_REASONS', 'POSE_AXES', 'ParameterError', 'Pilot', 'Platform', 'Preset', 'SingularConfigurationError', 'THRESHOLDS', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'canal_state_space', 'controller_names', 'cost_weights', 'cueing_metrics', 'decode_command_packet', 'estimate_count', 'gene_names', 'head_motion', 'loop_defaults', 'motion_settings_defaults', 'otolith_state_space', 'parse_fgnetfdm', 'parse_host_packet', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'perceive', 'simd_info', 'trajectory', 'workspace_ranges']
+__all__: list[str] = ['Adaptation', 'CANAL', 'CHANNELS', 'COMMAND_PACKET_SIZE', 'ClassicalWashout', 'Controller', 'CueingPipeline', 'ENVELOPE_LIMITS', 'FAULT_CAUSES', 'FGNETFDM_SIZE', 'ForwardKinematicsError', 'HOST_PACKET_SIZE', 'LegMargins', 'Limits', 'MOTION_STATES', 'MotionComputer', 'MotionReplay', 'OTOLITH', 'PACKET_REASONS', 'POSE_AXES', 'ParameterError', 'Pilot', 'Platform', 'Preset', 'SingularConfigurationError', 'THRESHOLDS', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'canal_state_space', 'controller_names', 'cost_weights', 'cueing_metrics', 'decode_command_packet', 'estimate_count', 'gene_names', 'head_motion', 'loop_defaults', 'motion_settings_defaults', 'otolith_state_space', 'parse_fgnetfdm', 'parse_host_packet', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'perceive', 'simd_info', 'trajectory', 'workspace_ranges']
 class WorkspaceError(ValueError):
     """
     A pose outside the workspace: the message names the leg(s) and by how much the loop fails to close.
@@ -945,6 +945,104 @@ class MotionReplay:
         ...
     def tick(self, missed: bool = False) -> bytes:
         ...
+class CueingPipeline:
+    """
+    The cueing pipeline one sample at a time (pipeline.hpp): the classical washout, its reference, the
+    closed loop (or a measured platform), head motion, otolith and canal filters, the metrics.
+    
+    CueingPipeline(platform, controller, washout, dt, head=None, hold=True, torque_limit=None,
+    ranges=None, source="simulated"). reset(force, rate) to the first sample (trim); push(force, rate)
+    each next sample, returning the samples completed (a list of dicts; the washout answers sample k
+    when it receives sample k + 1, so a push completes the sample `latency` before it); finish() at the
+    end. With source="measured", push_measured(force, rate, u, u_dot, u_ddot) or push_cranks(force,
+    rate, beta, beta_dot) give the platform's state at the sample the push completes. run(force, rate)
+    is reset, every push and finish over (N, 3) series in one call (GIL released).
+    """
+    def __init__(self, platform: Platform, controller: Controller, washout: ClassicalWashout, dt: typing.SupportsFloat | typing.SupportsIndex, head: typing.Any = None, hold: bool = True, torque_limit: typing.Any = None, ranges: typing.Any = None, source: str = 'simulated') -> None:
+        ...
+    def finish(self) -> list:
+        """
+        No more samples (simulated platform): the samples completed.
+        """
+    def finish_cranks(self, beta: typing.Any, beta_dot: typing.Any) -> list:
+        """
+        No more samples, with the measured crank angles at the last.
+        """
+    def finish_measured(self, u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any) -> list:
+        """
+        No more samples, with the measured state at the last.
+        """
+    def push(self, specific_force: typing.Any, angular_velocity: typing.Any) -> list:
+        """
+        The next aircraft sample (simulated platform): the samples completed, as dicts.
+        """
+    def push_cranks(self, specific_force: typing.Any, angular_velocity: typing.Any, beta: typing.Any, beta_dot: typing.Any) -> list:
+        """
+        The next aircraft sample with the measured crank angles and rates [rad, rad/s] at the sample it completes.
+        """
+    def push_measured(self, specific_force: typing.Any, angular_velocity: typing.Any, u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any) -> list:
+        """
+        The next aircraft sample with the measured platform state at the sample it completes.
+        """
+    def reset(self, specific_force: typing.Any, angular_velocity: typing.Any) -> None:
+        """
+        Start a run at the first sample (trim): the filters in steady state, the platform at rest at u_d(0).
+        """
+    def run(self, specific_force: typing.Any, angular_velocity: typing.Any) -> dict:
+        """
+        reset, push and finish over (N, 3) series in one call (GIL released): a dict of every series, the
+        status, failure_time, failed_axis (index or None), message and metrics.
+        """
+    @property
+    def ended(self) -> bool:
+        """
+        The run finished or failed.
+        """
+    @property
+    def failed_axis(self) -> typing.Any:
+        """
+        The pose axis that ran out (POSE_AXES), or None while ok.
+        """
+    @property
+    def failure_time(self) -> float:
+        ...
+    @property
+    def latency(self) -> int:
+        """
+        Pushes between a sample and its output: 1, or 2 (simulated, hold=False).
+        """
+    @property
+    def message(self) -> str:
+        ...
+    @property
+    def metrics(self) -> dict:
+        """
+        The metrics of the samples output so far (a dict; cost inf after a failure).
+        """
+    @property
+    def pushed(self) -> int:
+        """
+        Samples accepted since reset.
+        """
+    @property
+    def ranges(self) -> numpy.ndarray:
+        ...
+    @property
+    def samples(self) -> int:
+        """
+        Samples output since reset.
+        """
+    @property
+    def status(self) -> str:
+        """
+        'ok', or why the platform could not follow: 'workspace', 'singular', 'diverged', 'error_bound'.
+        """
+def _cueing_batch(plant: Platform, model: Platform, controller: Controller, washout_rows: typing.Any, controller_rows: typing.Any, motions: list, dt: typing.SupportsFloat | typing.SupportsIndex, head: typing.Any = None, hold: bool = True, torque_limit: typing.Any = None, ranges: typing.Any = None, threads: typing.SupportsInt | typing.SupportsIndex = 0, lanes: typing.SupportsInt | typing.SupportsIndex = -1) -> dict:
+    """
+    The cueing cost of every washout row (N, 32) (and controller row (N, G), or None for the controller's
+    gains) on every motion (a list of (force, rate) (n_j, 3) pairs at dt): a dict of cost (N, M) (inf for a
+    failed run or a refused row), status (N lists of M str) and refused (N,). C++ threads, GIL released.
+    """
 def _sampled_trajectory(dt: typing.SupportsFloat | typing.SupportsIndex, u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any) -> Trajectory:
     """
     A Trajectory of kind 'sampled' (held acceleration between samples t_k = k dt).
