@@ -30,6 +30,7 @@ from hexapilot.cli import (
     scenarios,
     simulate,
     tune,
+    view,
 )
 from hexapilot.cli.options import eprint
 from hexapilot.io import CliError, version
@@ -51,7 +52,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ap.add_argument("--version", action="version", version=f"hexapilot {version()}")
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")
-    for command in (simulate, tune, reproduce, animate, export_mjcf, scenarios, cue, cue_all, omct):
+    for command in (
+        simulate,
+        tune,
+        reproduce,
+        animate,
+        export_mjcf,
+        scenarios,
+        cue,
+        cue_all,
+        omct,
+        view,
+    ):
         command.register(sub)  # fly and cue come from cli/cue.py (docs/cueing.md)
     return ap
 
