@@ -7,8 +7,7 @@ import sys
 import time
 import webbrowser
 
-from hexapilot.cli.options import eprint
-from hexapilot.io import CliError
+from hexapilot.cli.options import CliError, eprint
 
 __all__ = ["DEFAULT_PORT", "DEFAULT_WAIT_S", "cmd_view", "register"]
 

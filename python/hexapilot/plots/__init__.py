@@ -442,13 +442,13 @@ def plot_snapshots(
 ):
     """A grid of 3D snapshots (the paper's Fig. 4: 9 frames, 1-5 one phase, 6-9 its reverse).
 
-    ``geoms`` are dicts from :func:`hexapilot.animate.geometry` (``base``, ``crank_tips``,
+    ``geoms`` are dicts from :func:`hexapilot.geometry.geometry` (``base``, ``crank_tips``,
     ``platform``: (6, 3) m; ``center``, ``x_axis``: (3,)).
 
     Parameters
     ----------
     geoms : sequence of mappings
-        Frames of :func:`hexapilot.animate.geometry`.
+        Frames of :func:`hexapilot.geometry.geometry`.
     times : sequence of float
         Their times [s].
     title : str
@@ -483,7 +483,7 @@ def animate_platform(
     Parameters
     ----------
     geoms : sequence of mappings
-        Frames of :func:`hexapilot.animate.geometry`.
+        Frames of :func:`hexapilot.geometry.geometry`.
     times : sequence of float
         Their times [s].
     path : path

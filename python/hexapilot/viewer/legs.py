@@ -12,6 +12,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from hexapilot.geometry import geometry
+from hexapilot.rotations import matrix_from_euler
+
 __all__ = ["COLOURS", "WARN", "leg_colours", "leg_usage"]
 
 #: The use at which a leg turns yellow; at 1 (the limit) it is red.
@@ -28,20 +31,11 @@ def _angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _rod_directions(platform, q: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Each rod's unit direction in its crank's frame, Rz(gamma) Ry(lambda) e_x, and in the
     platform's frame, R_p^T (p_n - crank tip_n) / l'; both (6, 3)."""
-    from hexapilot.rotations import matrix_from_euler
-
     gamma, lam = q[12:18], q[18:24]
     in_crank = np.c_[np.cos(gamma) * np.cos(lam), np.sin(gamma) * np.cos(lam), -np.sin(lam)]
-    beta = q[6:12]
-    alpha = np.asarray(platform.crank_axis_angles, float)
-    tips = (
-        np.asarray(platform.base_joints, float)
-        + platform.crank_length
-        * np.c_[np.cos(alpha) * np.cos(beta), np.sin(alpha) * np.cos(beta), -np.sin(beta)]
-    )
+    g = geometry(platform, u)
     R = matrix_from_euler(u[3:6])
-    top = u[:3] + np.asarray(platform.platform_joints, float) @ R.T
-    in_platform = (top - tips) @ R / platform.rod_length
+    in_platform = (g["platform"] - g["crank_tips"]) @ R / platform.rod_length
     return in_crank, in_platform
 
 

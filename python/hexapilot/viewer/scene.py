@@ -1,6 +1,6 @@
 """The platform in the viewer's 3-D scene (viser), drawn from its own geometry.
 
-The points come from :func:`hexapilot.plots.animate.geometry` (the platform's inverse
+The points come from :func:`hexapilot.geometry.geometry` (the platform's inverse
 kinematics: base joints, crank tips, platform joints); the top plate, its axes and the head
 point are children of one frame node that moves with the pose, so a frame sends the legs'
 segments and one pose.
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hexapilot.plots.animate import geometry
+from hexapilot.geometry import geometry
 from hexapilot.rotations import matrix_from_euler, quat_from_matrix
 
 __all__ = ["PlatformDrawing", "camera_for"]
