@@ -169,7 +169,7 @@ def _npz(path: Path, keys: tuple[str, ...]) -> dict[str, np.ndarray]:
     if not path.is_file():
         raise BrokenRun(f"{path.name} is missing")
     try:
-        with np.load(path, allow_pickle=False) as z:
+        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as z:
             missing = [k for k in keys if k not in z.files]
             if missing:
                 raise BrokenRun(f"{path.name} lacks {', '.join(missing)}")

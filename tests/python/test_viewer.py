@@ -1,0 +1,340 @@
+"""The viewer without a browser: run folders read back (against the files the commands wrote
+and closed forms), refused or explained when they hold no motion, the legs' use of their limits
+against the limits themselves, the colours, the charts' window, and `hexapilot view`'s bad
+input (exit 2)."""
+
+import json
+import socket
+
+import numpy as np
+import pytest
+
+import hexapilot as hp
+from hexapilot import cueing as cu
+from hexapilot.cli import main
+from hexapilot.io import RunFolder, make_meta, write_json
+from hexapilot.online.telemetry import HEAD_SERIES
+from hexapilot.paper import paper_genes
+from hexapilot.studies import runs
+from hexapilot.viewer.charts import window
+from hexapilot.viewer.legs import COLOURS, WARN, leg_colours, leg_usage
+from hexapilot.viewer.runfolder import BrokenRun, NotARunFolder, open_run_folder
+
+LIMITS = {
+    "crank_angle_min": -1.45,
+    "crank_angle_max": 0.20,
+    "crank_rate_max": 6.0,
+    "torque_max": 4.0,
+    "rod_angle_max": 0.61,
+}
+
+
+@pytest.fixture(scope="module")
+def cue_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("cue")
+    t = np.arange(0, 2, 0.01)
+    f = np.column_stack([0.8 * np.sin(2 * t), 0.3 * np.sin(t), 9.81 + 0.5 * np.sin(3 * t)])
+    w = np.column_stack([0.05 * np.sin(t), 0.03 * np.sin(2 * t), 0 * t])
+    csv = cu.AircraftMotion(t, f, w).to_csv(tmp / "m.csv")
+    out = tmp / "run"
+    assert (
+        main(["cue", "--csv", str(csv), "--out", str(out), "--no-plots", "--head", "0,0,0.3"]) == 0
+    )
+    return out
+
+
+@pytest.fixture(scope="module")
+def simulate_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sim") / "run"
+    args = ["simulate", "--scenario", "path1", "--genes", "paper", "--t-span", "1"]
+    assert main([*args, "--out", str(out), "--no-plots"]) == 0
+    return out
+
+
+def test_a_cue_run_reads_back_as_written(cue_run):
+    replay = open_run_folder(cue_run)
+    assert replay.command == "cue" and replay.message is None and list(replay.runs) == ["run"]
+    m = replay.load()
+    s = np.load(cue_run / "series.npz")
+    for k in ("t", "u", "u_dot", "u_d", "tau"):
+        np.testing.assert_array_equal(getattr(m, k), s[k])
+    for k in HEAD_SERIES:
+        np.testing.assert_array_equal(m.cues[k], s[k])
+    assert m.platform.to_dict() == hp.Platform.preset("prototype").to_dict()
+    np.testing.assert_array_equal(m.head, [0, 0, 0.3])
+    assert m.reference == "aircraft" and m.notes == [] and m.duration == s["t"][-1]
+    assert m.index(0.0) == 0 and m.index(1e9) == m.t.size - 1
+    assert m.index(m.t[10] + 1e-9) == 10 and m.index(m.t[10] - 1e-9) == 9
+
+
+def test_a_simulate_run_gets_the_head_motion_of_pure_heave(simulate_run):
+    """path1 moves Z alone: at the head the specific force is (0, 0, g + Z_ddot) and the angular
+    velocity zero, for the achieved pose (platform) and the commanded one (reference)."""
+    m = open_run_folder(simulate_run).load()
+    s = np.load(simulate_run / "series.npz")
+    assert m.reference == "commanded" and m.t.size == s["t"].size
+    assert np.ptp(s["u"][:, 2]) > 1e-3 and np.max(np.abs(s["u"][:, [0, 1, 3, 4, 5]])) < 1e-9
+    g = hp.Platform.default().gravity
+    for name, acc in (("platform_force", s["u_ddot"]), ("aircraft_force", s["u_d_ddot"])):
+        np.testing.assert_allclose(m.cues[name][:, 2], g + acc[:, 2], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(m.cues[name][:, :2], 0.0, atol=1e-9)
+    for name in ("platform_rate", "aircraft_rate", "perceived_platform_rate"):
+        np.testing.assert_allclose(m.cues[name], 0.0, atol=1e-9)
+    # The otolith model's static gain K on a constant force: the first sample (steady state).
+    np.testing.assert_allclose(
+        m.cues["perceived_platform_force"][0, 2], 0.4 * m.cues["platform_force"][0, 2], rtol=1e-9
+    )
+
+
+def _reproduce_like(folder, sims):
+    """A folder laid out as `hexapilot reproduce` lays it: manifest, series/NAME.npz."""
+    meta = make_meta("reproduce", 1, {})
+    with RunFolder(folder, meta) as run:
+        for name, res in sims.items():
+            runs.write_series(run.path, res, f"series/{name}", meta)
+    return folder
+
+
+def test_a_reproduce_folder_offers_each_run_on_its_scenario_s_plant(tmp_path):
+    from hexapilot.scenario import load_scenario
+
+    sims = {}
+    for name, scenario in (("path2_ctc", "path2"), ("twist_ctc", "twist")):
+        sc = load_scenario(scenario).with_overrides({"t_span": 0.3})
+        sims[name] = runs.run_scenario(sc, "ctc", paper_genes("ctc", "path1"))
+    replay = open_run_folder(_reproduce_like(tmp_path / "rep", sims))
+    assert replay.command == "reproduce" and list(replay.runs) == ["path2_ctc", "twist_ctc"]
+    m = replay.load("twist_ctc")
+    np.testing.assert_array_equal(m.u, sims["twist_ctc"].u)
+    assert m.title == "reproduce: twist_ctc"
+    with pytest.raises(KeyError):
+        replay.load("path9_ctc")
+
+
+def test_not_a_run_folder_raises(tmp_path):
+    with pytest.raises(NotARunFolder, match="does not exist"):
+        open_run_folder(tmp_path / "nothing")
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(NotARunFolder, match="is a file"):
+        open_run_folder(tmp_path / "f")
+    (tmp_path / "plain").mkdir()
+    with pytest.raises(NotARunFolder, match="no manifest.json"):
+        open_run_folder(tmp_path / "plain")
+
+
+def test_a_run_folder_without_motion_says_why(tmp_path):
+    folder = tmp_path / "tuned"
+    with RunFolder(folder, make_meta("tune", 1, {})) as run:
+        write_json(run.path("best.json"), {"genes": [1, 2]})
+    replay = open_run_folder(folder)
+    assert replay.runs == {} and "hexapilot tune" in replay.message
+    assert "records no motion" in replay.message
+    with pytest.raises(BrokenRun, match="records no motion"):
+        replay.load()
+
+
+def test_broken_run_folders_say_what_is_broken(tmp_path, cue_run):
+    import shutil
+
+    bad = tmp_path / "manifest"
+    bad.mkdir()
+    (bad / "manifest.json").write_text("{not json")
+    assert "manifest.json does not read" in open_run_folder(bad).message
+
+    def broken_copy(name):
+        d = tmp_path / name
+        shutil.copytree(cue_run, d)
+        return d
+
+    d = broken_copy("no_series")
+    (d / "series.npz").unlink()
+    with pytest.raises(BrokenRun, match="series.npz is missing"):
+        open_run_folder(d).load()
+    d = broken_copy("garbled")
+    (d / "series.npz").write_bytes(b"PK\x03\x04 not a zip")
+    with pytest.raises(BrokenRun, match="series.npz does not read"):
+        open_run_folder(d).load()
+    d = broken_copy("nan")
+    s = dict(np.load(d / "series.npz"))
+    s["u"][5, 2] = np.nan
+    np.savez(d / "series.npz", **s)
+    with pytest.raises(BrokenRun, match="u has values that are not finite"):
+        open_run_folder(d).load()
+    d = broken_copy("lost_platform")
+    m = json.loads((d / "manifest.json").read_text())
+    m["meta"]["parameters"]["platform"] = "gone.toml"
+    (d / "manifest.json").write_text(json.dumps(m))
+    with pytest.raises(BrokenRun, match="'gone.toml', which is neither a preset"):
+        open_run_folder(d).load()
+
+
+def test_a_failed_run_is_shown_with_its_status(tmp_path, cue_run):
+    import shutil
+
+    d = tmp_path / "failed"
+    shutil.copytree(cue_run, d)
+    m = json.loads((d / "metrics.json").read_text())
+    m.update(status="workspace", message="workspace at t = 1.2 s: z ran out")
+    (d / "metrics.json").write_text(json.dumps(m))
+    man = json.loads((d / "manifest.json").read_text())
+    man["status"] = "failed"
+    (d / "manifest.json").write_text(json.dumps(man))
+    notes = open_run_folder(d).load().notes
+    assert notes[0] == "the run folder's manifest says 'failed'"
+    assert "status workspace: workspace at t = 1.2 s: z ran out" in notes[1]
+
+
+# --- legs ----------------------------------------------------------------------------------
+
+
+def test_leg_usage_is_zero_at_home_at_rest_without_torque():
+    p = hp.Platform.default()
+    np.testing.assert_allclose(
+        leg_usage(p, p.home_pose, np.zeros(6), np.zeros(6), LIMITS), 0, atol=1e-12
+    )
+
+
+def test_leg_usage_of_torque_and_rate_alone():
+    p = hp.Platform.default()
+    tau = np.array([0, 0, 2.0, 0, -3.0, 0])  # N m, of torque_max 4
+    np.testing.assert_allclose(
+        leg_usage(p, p.home_pose, np.zeros(6), tau, LIMITS), tau.__abs__() / 4
+    )
+    # A heave rate: every crank turns at beta_dot = (d beta / dZ) Z_dot, by finite differences.
+    h, v = 1e-6, 0.05
+    du = np.zeros(6)
+    du[2] = h
+    dbeta = (
+        p.inverse_kinematics(p.home_pose + du)[6:12] - p.inverse_kinematics(p.home_pose - du)[6:12]
+    ) / (2 * h)
+    ud = np.zeros(6)
+    ud[2] = v
+    np.testing.assert_allclose(
+        leg_usage(p, p.home_pose, ud, np.zeros(6), LIMITS), np.abs(dbeta * v) / 6.0, rtol=1e-6
+    )
+
+
+def _heave_where(p, f, lo, hi):
+    """The Z (bisection) where f(Z) crosses 0, f(lo) < 0 < f(hi)."""
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if f(mid) < 0 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def test_leg_usage_reaches_one_where_a_crank_reaches_its_stop():
+    """Heaving up from home turns every crank up towards crank_angle_min; where a crank's angle
+    (from the inverse kinematics) equals the stop, its use is 1, and below that less."""
+    p = hp.Platform.default()
+    home = np.asarray(p.home_pose, float)
+
+    def beta_minus_stop(z):
+        u = home.copy()
+        u[2] = z
+        return LIMITS["crank_angle_min"] - p.inverse_kinematics(u)[6]
+
+    z = _heave_where(p, beta_minus_stop, home[2], home[2] + 0.12)
+    u = home.copy()
+    u[2] = z
+    cranks = dict(LIMITS, rod_angle_max=np.pi)  # the crank angles alone
+    usage = leg_usage(p, u, np.zeros(6), np.zeros(6), cranks)
+    np.testing.assert_allclose(usage, 1.0, atol=1e-6)  # all six alike: heave is symmetric
+    u[2] = home[2] + 0.5 * (z - home[2])
+    assert 0.2 < leg_usage(p, u, np.zeros(6), np.zeros(6), cranks).max() < 0.99
+
+
+def test_leg_usage_of_a_rod_end_against_the_angle_between_rods():
+    """A pure yaw turns the platform's rod ends: the upper end's misalignment is the angle
+    between the rod at the pose and at home, both in the platform's frame, from the joints'
+    positions (geometry) alone."""
+    from hexapilot.geometry import geometry
+    from hexapilot.rotations import matrix_from_euler
+
+    p = hp.Platform.default()
+    home = np.asarray(p.home_pose, float)
+    u = home.copy()
+    u[5] = 0.15
+    limits = dict(LIMITS, crank_angle_min=-3.0, crank_angle_max=3.0)  # the rods dominate
+
+    def rods_in_platform(pose):
+        g = geometry(p, pose)
+        r = (g["platform"] - g["crank_tips"]) @ matrix_from_euler(pose[3:6])
+        return r / np.linalg.norm(r, axis=1, keepdims=True)
+
+    a, b = rods_in_platform(u), rods_in_platform(home)
+    upper = np.arccos(np.clip(np.einsum("ij,ij->i", a, b), -1, 1))
+    usage = leg_usage(p, u, np.zeros(6), np.zeros(6), limits)
+    assert np.all(usage >= upper / limits["rod_angle_max"] - 1e-9)
+    assert usage.max() > 0.05
+
+
+def test_leg_colours_go_green_yellow_red():
+    c = leg_colours([0.0, WARN / 2, WARN, (1 + WARN) / 2, 1.0, 3.0])
+    np.testing.assert_array_equal(c[0], COLOURS[0])
+    np.testing.assert_array_equal(c[1], np.round((COLOURS[0] + COLOURS[1]) / 2))
+    np.testing.assert_array_equal(c[2], COLOURS[1])
+    np.testing.assert_array_equal(c[3], np.round((COLOURS[1] + COLOURS[2]) / 2))
+    np.testing.assert_array_equal(c[4], COLOURS[2])
+    np.testing.assert_array_equal(c[5], COLOURS[2])
+    assert c.dtype == np.uint8
+
+
+# --- charts --------------------------------------------------------------------------------
+
+
+def test_window_picks_the_last_span_evenly_newest_included():
+    t = np.arange(0, 20, 0.001)
+    w = window(t, 15.0, span=10.0, points=300)
+    assert w.size <= 300 and t[w[-1]] == pytest.approx(15.0) and t[w[0]] > 5.0 - 1e-9
+    assert t[w[0]] < 5.0 + 10.0 / 299 + 1e-9 and np.all(np.diff(w) == w[1] - w[0])
+    assert window(t, 0.0).size == 2 and window(t[:1], 0.0).size == 1
+    np.testing.assert_array_equal(window(t[:50], 0.040, points=300), np.arange(41))
+
+
+# --- hexapilot view: bad input ------------------------------------------------------------
+
+
+def test_view_refuses_what_is_not_a_run_folder(tmp_path, capsys):
+    assert main(["view", str(tmp_path), "--no-browser", "--port", "0"]) == 2
+    assert "is not a hexapilot run folder (no manifest.json)" in capsys.readouterr().err
+    assert main(["view", "--no-browser"]) == 2
+    assert "give a RUN_FOLDER to replay or --live HOST:PORT" in capsys.readouterr().err
+    assert main(["view", str(tmp_path), "--live", "127.0.0.1:1", "--no-browser"]) == 2
+    assert main(["view", "--live", "nowhere", "--no-browser"]) == 2
+    assert "--live must be HOST:PORT" in capsys.readouterr().err
+
+
+def test_view_refuses_a_port_in_use(simulate_run, capsys):
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    s.listen()
+    try:
+        port = s.getsockname()[1]
+        assert main(["view", str(simulate_run), "--no-browser", "--port", str(port)]) == 2
+        assert f"port {port} on 127.0.0.1 is in use" in capsys.readouterr().err
+    finally:
+        s.close()
+
+
+def test_view_live_with_nothing_behind_the_address(capsys):
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    code = main(
+        ["view", "--live", f"127.0.0.1:{port}", "--no-browser", "--port", "0", "--wait", "1.5"]
+    )
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert f"--live 127.0.0.1:{port}: no answer within 1.5 s" in err
+    assert "nothing listens there" in err
+
+
+def test_view_of_a_run_without_motion_says_so_and_exits_2(tmp_path, capsys):
+    folder = tmp_path / "tuned"
+    with RunFolder(folder, make_meta("tune", 1, {})) as run:
+        write_json(run.path("best.json"), {"genes": [1, 2]})
+    assert main(["view", str(folder), "--no-browser", "--port", "0", "--duration", "0.5"]) == 2
+    captured = capsys.readouterr()
+    assert "serving http://127.0.0.1:" in captured.out
+    assert "written by `hexapilot tune`, which records no motion" in captured.err
