@@ -42,6 +42,14 @@ SPEEDS = ("0.25", "0.5", "1", "2", "4")
 ADDRESS_MARKER = "hexapilot: reading the page's address"
 #: Seconds without telemetry after which a live page says the stream has stopped.
 STALE_S = 2.0
+#: A live page's 3-D scene is redrawn every SCENE_EVERY-th frame (FRAME_HZ / 2 = 15 Hz); its
+#: charts and text every frame. A render of the scene costs a browser far more than the charts
+#: (in a software renderer, tens of ms of CPU), and charts queued behind a scene update wait
+#: for its frame.
+SCENE_EVERY = 2
+#: Text (state, counters, the legs' use) is rewritten every TEXT_EVERY-th frame (5 Hz): a
+#: Markdown element costs the page a parse and a layout per change.
+TEXT_EVERY = 6
 
 # Finds the address field and types the page's query string into it, the way React sees an
 # edit (the native value setter, then an input event). An image that cannot load runs it.
@@ -116,12 +124,13 @@ class _Page:
                     h.remove()
             self.charts = CueCharts(self.gui, reference, thresholds)
 
-    def show(self, u, u_dot, tau) -> np.ndarray:
-        """Draw a state; returns the legs' use."""
+    def show(self, u, u_dot, tau, text: bool = True) -> np.ndarray:
+        """Draw a state (and, if ``text``, write the legs' use); returns the legs' use."""
         assert self.drawing is not None and self.platform is not None
         usage = leg_usage(self.platform, u, u_dot, tau, PROVISIONAL_LIMITS)
         self.drawing.update(u, leg_colours(usage))
-        self.legs.content = _usage_text(usage)
+        if text:
+            self.legs.content = _usage_text(usage)
         return usage
 
 
@@ -146,6 +155,7 @@ class ReplayView(_Page):
         self.speed = 1.0
         self._last = time.monotonic()
         self._dirty = True
+        self._frame = -1
         if replay.message is not None:
             self.say(replay.message)
             return
@@ -248,8 +258,11 @@ class ReplayView(_Page):
             return
         self._dirty = False
         i = m.index(self.time)
+        self._frame += 1
         with self.client.atomic():
-            self.show(m.u[i], m.u_dot[i], m.tau[i])
+            self.show(
+                m.u[i], m.u_dot[i], m.tau[i], text=not self.playing or self._frame % TEXT_EVERY == 0
+            )
             w = window(m.t, self.time)
             self.charts.update(m.t[w], {k: m.cues[k][w] for k in HEAD_SERIES})
             self.slider.value = round(self.time, 3)
@@ -293,6 +306,7 @@ class LiveView(_Page):
         self._lock = threading.Lock()
         self._arrivals: collections.deque = collections.deque(maxlen=128)
         self._shown_seq = -1
+        self._frame = -1
         self.subscriber = TelemetrySubscriber(address, on_message=self._on_message)
         self.state = self.gui.add_markdown("")
         self.counters = self.gui.add_markdown("")
@@ -386,13 +400,24 @@ class LiveView(_Page):
             frames, t = frames[first:], t[first:]
         w = window(t, t[-1])
         rate = (len(arrivals) - 1) / (arrivals[-1] - arrivals[0]) if len(arrivals) > 2 else 0.0
+        # The charts and the text go alone (a batch of controls only is drawn at once); the
+        # 3-D scene, which costs a render, every SCENE_EVERY-th frame.
+        self._frame += 1
         with self.server.atomic():
-            self.show(last["pose"], last["pose_rate"], last["torque"])
-            cues = {k: np.array([frames[i]["head"][k] for i in w]) for k in HEAD_SERIES}
             if w.size >= 2:
+                cues = {k: np.array([frames[i]["head"][k] for i in w]) for k in HEAD_SERIES}
                 self.charts.update(t[w], cues)
-            self.state.content = _state_text(last, rate)
-            self.counters.content = _counters_text(last, s)
+            if self._frame % TEXT_EVERY == 0:
+                self.state.content = _state_text(last, rate)
+                self.counters.content = _counters_text(last, s)
+        if self._frame % SCENE_EVERY == 0:
+            with self.server.atomic():
+                self.show(
+                    last["pose"],
+                    last["pose_rate"],
+                    last["torque"],
+                    text=self._frame % TEXT_EVERY == 0,
+                )
 
 
 def _state_text(f: dict, rate: float) -> str:

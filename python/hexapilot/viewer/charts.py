@@ -13,9 +13,10 @@ import numpy as np
 
 __all__ = ["CHARTS", "MAX_POINTS", "WINDOW_S", "CueCharts", "window"]
 
-#: Seconds of history in a chart, and the most points a chart is sent per series.
-WINDOW_S = 10.0
-MAX_POINTS = 300
+#: Seconds of history in a chart, and the most points a chart is sent per series (a browser
+#: redraws 4 charts of 100 points several times faster than of 300).
+WINDOW_S = 8.0
+MAX_POINTS = 100
 #: Each chart: title, the head series of the reference and of the platform, unit, the
 #: thresholds' slice (None: no band), and the unit's scale from SI (rad/s shown in deg/s).
 CHARTS = (
