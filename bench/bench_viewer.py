@@ -107,12 +107,12 @@ def viewer_cpu(seconds: float) -> None:
 
     load = os.getloadavg()
     with FakeMotionComputer(duration=10 * seconds + 300) as server:
-        proc, url = start_view("--live", "%s:%d" % server.address)
+        proc, url = start_view("--live", f"{server.address[0]}:{server.address[1]}")
         try:
             time.sleep(3.0)
             idle = measure([proc.pid], seconds)
             with sync_playwright() as pw:
-                browser, pages = open_pages(pw, url, 3)
+                browser, _pages = open_pages(pw, url, 3)
                 time.sleep(10.0)  # past the pages' first render
                 before = set(chromium_pids())
                 c_view, c_br = cpu_seconds([proc.pid]), cpu_seconds(before)

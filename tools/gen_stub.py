@@ -38,7 +38,13 @@ def generate(output_dir: Path) -> Path:
     from pybind11_stubgen import main
 
     argv = sys.argv
-    sys.argv = ["pybind11-stubgen", "hexapilot._core", "--exit-code", "--output-dir", str(output_dir)]
+    sys.argv = [
+        "pybind11-stubgen",
+        "hexapilot._core",
+        "--exit-code",
+        "--output-dir",
+        str(output_dir),
+    ]
     try:
         main()
     finally:
@@ -52,7 +58,9 @@ def generate(output_dir: Path) -> Path:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--output-dir", type=Path, help="write DIR/hexapilot/_core.pyi (default: the repo's stub)")
+    parser.add_argument(
+        "--output-dir", type=Path, help="write DIR/hexapilot/_core.pyi (default: the repo's stub)"
+    )
     args = parser.parse_args()
     if args.output_dir is not None:
         print(generate(args.output_dir))

@@ -118,7 +118,7 @@ def test_not_a_run_folder_raises(tmp_path):
     with pytest.raises(NotARunFolder, match="is a file"):
         open_run_folder(tmp_path / "f")
     (tmp_path / "plain").mkdir()
-    with pytest.raises(NotARunFolder, match="no manifest.json"):
+    with pytest.raises(NotARunFolder, match=r"no manifest\.json"):
         open_run_folder(tmp_path / "plain")
 
 
@@ -148,11 +148,11 @@ def test_broken_run_folders_say_what_is_broken(tmp_path, cue_run):
 
     d = broken_copy("no_series")
     (d / "series.npz").unlink()
-    with pytest.raises(BrokenRun, match="series.npz is missing"):
+    with pytest.raises(BrokenRun, match=r"series\.npz is missing"):
         open_run_folder(d).load()
     d = broken_copy("garbled")
     (d / "series.npz").write_bytes(b"PK\x03\x04 not a zip")
-    with pytest.raises(BrokenRun, match="series.npz does not read"):
+    with pytest.raises(BrokenRun, match=r"series\.npz does not read"):
         open_run_folder(d).load()
     d = broken_copy("nan")
     s = dict(np.load(d / "series.npz"))
@@ -164,7 +164,7 @@ def test_broken_run_folders_say_what_is_broken(tmp_path, cue_run):
     m = json.loads((d / "manifest.json").read_text())
     m["meta"]["parameters"]["platform"] = "gone.toml"
     (d / "manifest.json").write_text(json.dumps(m))
-    with pytest.raises(BrokenRun, match="'gone.toml', which is neither a preset"):
+    with pytest.raises(BrokenRun, match=r"'gone\.toml', which is neither a preset"):
         open_run_folder(d).load()
 
 

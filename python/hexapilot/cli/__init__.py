@@ -1,5 +1,5 @@
 """The ``hexapilot`` command line: simulate, tune, reproduce, animate, export-mjcf, scenarios, fly, cue,
-cue-all, omct.
+cue-all, omct, view.
 
 Every command that writes results writes a run folder: the scenario used (``config.toml``),
 results as CSV / npz / JSON, figures as PNG, and ``manifest.json`` last (with ``status``).

@@ -42,11 +42,11 @@ SPEEDS = ("0.25", "0.5", "1", "2", "4")
 ADDRESS_MARKER = "hexapilot: reading the page's address"
 #: Seconds without telemetry after which a live page says the stream has stopped.
 STALE_S = 2.0
-#: A live page's 3-D scene is redrawn every SCENE_EVERY-th frame (FRAME_HZ / 2 = 15 Hz); its
+#: A live page's 3-D scene is redrawn every SCENE_EVERY-th frame (FRAME_HZ / 3 = 10 Hz); its
 #: charts and text every frame. A render of the scene costs a browser far more than the charts
 #: (in a software renderer, tens of ms of CPU), and charts queued behind a scene update wait
 #: for its frame.
-SCENE_EVERY = 2
+SCENE_EVERY = 3
 #: Text (state, counters, the legs' use) is rewritten every TEXT_EVERY-th frame (5 Hz): a
 #: Markdown element costs the page a parse and a layout per change.
 TEXT_EVERY = 6

@@ -104,7 +104,13 @@ class CueCharts:
     def __init__(self, gui, reference: str, thresholds):
         self.reference = reference
         self.thresholds = np.asarray(thresholds, float)
-        self.handles = []
+        self.handles = [
+            gui.add_markdown(
+                f"Solid: {reference} · dashed: platform · red x, roll · green y, pitch · "
+                "blue z, yaw"
+            )
+        ]
+        self.charts = []
         empty = np.zeros(2)
         for title, _, _, band, _ in CHARTS:
             axes = FORCE_AXES if "force" in title else RATE_AXES
@@ -115,7 +121,7 @@ class CueCharts:
                     {"series": (8 + 2 * i, 7 + 2 * i), "fill": AXIS_COLOURS[i] + "22"}
                     for i in range(3)
                 )
-            self.handles.append(
+            self.charts.append(
                 gui.add_uplot(
                     data=tuple(empty for _ in series),
                     series=tuple(series),
@@ -126,6 +132,7 @@ class CueCharts:
                     aspect=2.2,
                 )
             )
+        self.handles += self.charts
 
     def update(self, t: np.ndarray, cues: dict) -> None:
         """Show ``cues`` over times ``t`` (the window already cut).
@@ -138,7 +145,7 @@ class CueCharts:
             The head series by name (SI units).
         """
         t = np.asarray(t, float)
-        for handle, (_, ref, plat, band, scale) in zip(self.handles, CHARTS):
+        for handle, (_, ref, plat, band, scale) in zip(self.charts, CHARTS):
             r, p = scale * np.asarray(cues[ref], float), scale * np.asarray(cues[plat], float)
             data = [t, *r.T, *p.T]
             if band is not None:

@@ -1,9 +1,9 @@
 """The platform in the viewer's 3-D scene (viser), drawn from its own geometry.
 
-The points come from :func:`hexapilot.geometry.geometry` (the platform's inverse
-kinematics: base joints, crank tips, platform joints); the top plate, its axes and the head
-point are children of one frame node that moves with the pose, so a frame sends the legs'
-segments and one pose.
+The points come from :func:`hexapilot.geometry.geometry` (the platform's inverse kinematics:
+base joints, crank tips, platform joints). Everything that moves is sent as points in the
+world frame and updated together: viser applies a node's pose and its geometry at different
+moments, so a plate moved by a pose would lag the legs drawn as geometry.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from hexapilot.geometry import geometry
-from hexapilot.rotations import matrix_from_euler, quat_from_matrix
+from hexapilot.rotations import matrix_from_euler
 
 __all__ = ["PlatformDrawing", "camera_for"]
 
@@ -55,7 +55,9 @@ class PlatformDrawing:
 
     def __init__(self, scene, platform, head, name: str = "/platform"):
         self.platform = platform
+        self.head = np.asarray(head, float)
         r = float(platform.radius)
+        self.radius = r
         self.thickness = 0.04 * r
         home = np.asarray(platform.home_pose, float)
         g = geometry(platform, home)
@@ -64,10 +66,10 @@ class PlatformDrawing:
         # shadows: lines and a thin plate, lit by the default lights.
         scene.configure_environment_map(hdri=None)
         scene.configure_default_lights(enabled=True, cast_shadow=False)
-        self.grid = scene.add_grid(
+        scene.add_grid(
             f"{name}/ground", width=8 * r, height=8 * r, cell_size=r / 2, section_size=2 * r
         )
-        self.base = scene.add_line_segments(
+        scene.add_line_segments(
             f"{name}/base",
             points=_ring(g["base"]).astype(np.float32),
             colors=BASE_COLOUR,
@@ -79,28 +81,27 @@ class PlatformDrawing:
             colors=np.full((12, 2, 3), 128, np.uint8),
             thickness=self.thickness,
         )
-        self.top = scene.add_frame(
-            f"{name}/top", axes_length=0.5 * r, axes_radius=0.15 * self.thickness
+        top, colours = self._top_segments(g, home)
+        self.top = scene.add_line_segments(
+            f"{name}/top", points=top, colors=colours, thickness=0.4 * self.thickness
         )
-        joints = np.asarray(platform.platform_joints, float)
-        vertices = np.vstack([np.zeros(3), joints]).astype(np.float32)
         faces = np.array([[0, 1 + i, 1 + (i + 1) % 6] for i in range(6)], np.uint32)
-        scene.add_mesh_simple(
-            f"{name}/top/plate",
-            vertices=vertices,
+        self.plate = scene.add_mesh_simple(
+            f"{name}/plate",
+            vertices=self._plate(g),
             faces=faces,
             color=TOP_COLOUR,
             opacity=0.85,
             side="double",
         )
-        h = np.asarray(head, float)
-        scene.add_line_segments(
-            f"{name}/top/stem",
-            points=np.array([[[0.0, 0.0, 0.0], h]], np.float32),
+        self.head_point = scene.add_point_cloud(
+            f"{name}/head",
+            points=self._head(home),
             colors=HEAD_COLOUR,
-            thickness=0.3 * self.thickness,
+            point_size=0.2 * r,
+            point_shape="circle",
+            precision="float32",
         )
-        scene.add_icosphere(f"{name}/top/head", radius=0.12 * r, color=HEAD_COLOUR, position=h)
         self.update(home, np.full((6, 3), 128, np.uint8))
 
     @staticmethod
@@ -108,6 +109,23 @@ class PlatformDrawing:
         cranks = np.stack([g["base"], g["crank_tips"]], axis=1)
         rods = np.stack([g["crank_tips"], g["platform"]], axis=1)
         return np.concatenate([cranks, rods]).astype(np.float32)
+
+    @staticmethod
+    def _plate(g: dict) -> np.ndarray:
+        return np.vstack([g["center"], g["platform"]]).astype(np.float32)
+
+    def _head(self, u: np.ndarray) -> np.ndarray:
+        return (u[:3] + matrix_from_euler(u[3:6]) @ self.head)[None].astype(np.float32)
+
+    def _top_segments(self, g: dict, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The plate's axes (x red, y green, z blue, half a radius long) and the stem to the
+        head, in the world frame, with their colours."""
+        R = matrix_from_euler(u[3:6])
+        c = g["center"]
+        ends = c + 0.5 * self.radius * R.T
+        segments = [np.stack([c, e]) for e in ends] + [np.stack([c, self._head(u)[0]])]
+        colours = np.array([(220, 40, 40), (40, 170, 60), (40, 90, 220), HEAD_COLOUR], np.uint8)
+        return np.array(segments, np.float32), np.repeat(colours[:, None, :], 2, axis=1)
 
     def update(self, u, colours) -> None:
         """Move the drawing to pose ``u`` with legs coloured ``colours``.
@@ -124,5 +142,6 @@ class PlatformDrawing:
         c = np.asarray(colours, np.uint8)
         self.legs.points = self._leg_segments(g)
         self.legs.colors = np.repeat(np.concatenate([c, c])[:, None, :], 2, axis=1)
-        self.top.position = u[:3]
-        self.top.wxyz = quat_from_matrix(matrix_from_euler(u[3:6]))
+        self.top.points = self._top_segments(g, u)[0]
+        self.plate.vertices = self._plate(g)
+        self.head_point.points = self._head(u)
