@@ -376,6 +376,8 @@ class LiveView(_Page):
             self._build_from(s.platform)
             if self.drawing is None:
                 return
+        if not self.server.get_clients():
+            return  # nobody looks: nothing to draw (the frames still arrive)
         with self._lock:
             frames = list(self._frames)
             arrivals = [a for a in self._arrivals if a > now - 2.0]
