@@ -23,7 +23,7 @@ rad/s there; the same delta serves all six axes, as in the paper.
 
 The augmented controllers (docs/adaptive.md)
 --------------------------------------------
-``ctc_integral``, ``nct_integral``, ``adaptive_ctc`` and ``neuro_fuzzy`` take their outer loop's
+``integral_ctc``, ``integral_nct``, ``adaptive_ctc`` and ``neuro_fuzzy`` take their outer loop's
 genes (CTC's 12 or NCT's 16), then their augmentation's; the names and the bounds of those are
 the C++ core's (``_core.gene_names``, ``_core.adaptation_gene_bounds``, read at import into
 :data:`DEFAULT_BOUNDS`):
@@ -100,14 +100,15 @@ __all__ = [
     "washout_field",
 ]
 
-BASE_CONTROLLERS = ("ctc", "nct")
+CONTROLLERS = tuple(_core.controller_names())
+"""Every controller name the core knows, the core's order (``_core.controller_names``)."""
+
+BASE_CONTROLLERS = CONTROLLERS[:2]
 """The paper's controllers: CTC (Eq. 27) and NCT (Eqs. 30-32)."""
 
-AUGMENTED = ("ctc_integral", "nct_integral", "adaptive_ctc", "neuro_fuzzy")
-"""The augmented controllers for unknown payloads (docs/adaptive.md, :mod:`hexapilot.adaptive`)."""
-
-CONTROLLERS = BASE_CONTROLLERS + AUGMENTED
-"""Every controller name the core knows."""
+AUGMENTED = CONTROLLERS[2:]
+"""The augmented controllers for unknown payloads (docs/adaptive.md, :mod:`hexapilot.adaptive`):
+integral_ctc, integral_nct, adaptive_ctc, neuro_fuzzy."""
 
 AXES = ("x", "y", "z", "theta", "phi", "psi")
 """Task-space axes, in the order of u (docs/mechanism.md)."""
@@ -213,7 +214,7 @@ def gene_names(controller: str) -> tuple[str, ...]:
 
     Parameters
     ----------
-    controller : {"ctc", "nct", "ctc_integral", "nct_integral", "adaptive_ctc", "neuro_fuzzy"}
+    controller : {"ctc", "nct", "integral_ctc", "integral_nct", "adaptive_ctc", "neuro_fuzzy"}
         The controller (any case); the augmented ones are docs/adaptive.md's.
 
     Returns

@@ -22,6 +22,7 @@ from hexapilot.controllers import controller_from_genes
 from hexapilot.genes import AUGMENTED, GeneBounds, check_controller, gene_bounds, gene_names
 from hexapilot.paper import ROBUST_MASSES
 from hexapilot.params_io import platform_from_dict, platform_to_dict
+from hexapilot.simulation import LOOP_DEFAULTS
 from hexapilot.tuning.problem import AGGREGATES, aggregate_costs
 
 __all__ = [
@@ -135,7 +136,7 @@ class TuningProblem:
     ----------
     controller : str
         A name of :data:`hexapilot.genes.CONTROLLERS`: "ctc", "nct", or an augmented
-        controller ("ctc_integral", "nct_integral", "adaptive_ctc", "neuro_fuzzy": their
+        controller ("integral_ctc", "integral_nct", "adaptive_ctc", "neuro_fuzzy": their
         gains and adaptation rates are genes, docs/adaptive.md; bounds
         :func:`hexapilot.genes.default_bounds`). A gene row the controller rejects
         (ki >= kv kp, kv^2 < 4 kp for the adaptive law) costs inf without being simulated.
@@ -211,10 +212,10 @@ class TuningProblem:
     plant: Any = None
     model: Any = None
     t_span: float | None = None
-    dt: float = 1e-3
+    dt: float = LOOP_DEFAULTS["dt"]
     pilot: Any = None
     start: Any = None
-    hold: bool = True
+    hold: bool = LOOP_DEFAULTS["hold"]
     bounds: Any = None
     cost: str | None = None
     position_weight: float = DEFAULT_POSITION_WEIGHT
