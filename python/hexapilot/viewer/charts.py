@@ -129,6 +129,7 @@ class CueCharts:
                     title=title,
                     scales={"x": {"time": False}},
                     legend={"show": False},
+                    cursor={"show": False},
                     aspect=2.2,
                 )
             )
