@@ -1,33 +1,40 @@
 """`hexapilot view` in a real browser: Debian's Chromium driven by Playwright, WebGL on
-SwiftShader. The page loads without console errors and fetches nothing but from the viewer,
-the platform is drawn (a screenshot is not blank; two ?t= times differ), a live session's
-charts redraw at 20 Hz or more (counted in the page), and a run folder without motion or a
-broken one shows what is wrong. Each viewer runs as its own process, stopped by --duration
-if the test does not stop it first."""
+SwiftShader, one browser for the module. The page loads without console errors and fetches
+nothing but from the viewer; the platform is drawn (a screenshot is not blank; two ?t= times
+differ) and plays; a live session's charts keep being redrawn with the values the motion
+computer sent (checked against the stand-in's motion computed here), its counters agree with
+each other, and the page says so when the stream stops; a run folder without motion, a broken
+one and a live address with nothing behind it say what is wrong.
+
+What is asserted does not depend on how fast the machine is: the live page must be redrawn
+again and again with newer data, not at a rate (a software renderer on a loaded machine draws
+a few frames a second; the rate is measured by bench/bench_viewer.py, docs/viewer.md). The
+viewers run in this process (the command's exit codes are test_viewer.py's)."""
 
 from __future__ import annotations
 
 import contextlib
 import io
-import json
-import queue
 import re
 import shutil
-import signal
-import subprocess
-import sys
 import threading
 import time
+import urllib.parse
 
 import numpy as np
 import pytest
-from fake_motion_computer import FakeMotionComputer
+from fake_motion_computer import FakeMotionComputer, sway
 from PIL import Image
 from playwright.sync_api import sync_playwright
 
+import hexapilot as hp
 from hexapilot import cueing as cu
 from hexapilot.cli import main
+from hexapilot.cueing.head import DEFAULT_HEAD, head_motion
+from hexapilot.cueing.perception import OTOLITH, THRESHOLDS
 from hexapilot.io import RunFolder, make_meta, write_json
+from hexapilot.viewer.app import Viewer
+from hexapilot.viewer.runfolder import open_run_folder
 
 CHROMIUM = "/usr/bin/chromium"
 # WebGL on SwiftShader (docs/viewer.md); 2-D canvases (the charts) rasterised in software,
@@ -42,7 +49,9 @@ FLAGS = [
 ]
 VIEWPORT = {"width": 1000, "height": 640}
 PANEL_X = 560  # the 3-D view is left of the control panel at this viewport
-LOAD_S = 90.0  # a page's first render on a loaded 2-core machine (seconds on a quiet one)
+LOAD_S = 90.0  # the longest wait for a page's first render on a loaded 2-core machine
+#: A live page must redraw every chart this many times with newer data (within LOAD_S).
+REDRAWS = 5
 
 # Counts each uPlot canvas's redraws (uPlot clears its canvas once per redraw).
 COUNT_CHART_DRAWS = """
@@ -51,16 +60,17 @@ const clear = CanvasRenderingContext2D.prototype.clearRect;
 CanvasRenderingContext2D.prototype.clearRect = function (...args) {
   const c = this.canvas;
   if (c && c.closest && c.closest('.uplot')) {
-    if (!window.__chartDraws.has(c)) window.__chartDraws.set(c, []);
-    window.__chartDraws.get(c).push(performance.now());
+    window.__chartDraws.set(c, (window.__chartDraws.get(c) || 0) + 1);
   }
   return clear.apply(this, args);
 };
 """
-DRAW_RATES = """(seconds) => {
-  const now = performance.now();
-  return Array.from(window.__chartDraws.values(), (d) => d.filter((x) => x > now - 1000 * seconds).length / seconds);
-}"""
+# The data each chart holds now, by title (viser's uPlot test point: its charts by id).
+CHART_DATA = """() => Object.fromEntries(
+  Object.values((window.__viserTestpoints || {}).uplots || {}).map(({ chart }) => [
+    chart.root.querySelector('.u-title').textContent,
+    chart.data.map((s) => Array.from(s)),
+  ]))"""
 
 
 @pytest.fixture(scope="module")
@@ -74,7 +84,7 @@ def browser():
 @pytest.fixture(scope="module")
 def cue_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("cue")
-    t = np.arange(0, 2, 0.01)
+    t = np.arange(0, 6, 0.01)
     f = np.column_stack([1.5 * np.sin(3 * t), 1.0 * np.sin(2 * t), 9.81 + 0.8 * np.sin(3 * t)])
     w = np.column_stack([0.15 * np.sin(2 * t), 0.1 * np.sin(3 * t), 0.1 * np.sin(t)])
     csv = cu.AircraftMotion(t, f, w).to_csv(tmp / "m.csv")
@@ -84,43 +94,29 @@ def cue_run(tmp_path_factory):
     return out
 
 
-class Served:
-    """`hexapilot view ARGS` as a process: its page's address, its output once stopped."""
-
-    def __init__(self, *args: str, duration: float = 150.0):
-        cmd = [sys.executable, "-m", "hexapilot.cli", "view", *args, "--no-browser", "--port", "0"]
-        self.proc = subprocess.Popen(
-            [*cmd, "--duration", str(duration)],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        lines: queue.Queue = queue.Queue()
-        threading.Thread(
-            target=lambda: [lines.put(x) for x in self.proc.stdout], daemon=True
-        ).start()
-        try:
-            first = lines.get(timeout=60)
-        except queue.Empty:
-            self.stop()
-            raise AssertionError(f"view printed nothing: {self.stderr}") from None
-        m = re.search(r"serving (http://\S+)", first)
-        assert m, first
-        self.url = m.group(1)
-        self.stderr = ""
-
-    def stop(self) -> int:
-        """Ctrl-C (the way a person stops it); returns the exit code."""
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-        _, self.stderr = self.proc.communicate(timeout=30)
-        return self.proc.returncode
+@contextlib.contextmanager
+def serving(folder=None, live=None):
+    """A viewer of ``folder`` (or of the telemetry at ``live``) drawing on a thread of this
+    process; yields its page's address."""
+    viewer = Viewer("127.0.0.1", 0)
+    if folder is not None:
+        viewer.replay(open_run_folder(folder))
+    else:
+        viewer.live(live)
+    thread = threading.Thread(target=viewer.run, daemon=True)
+    thread.start()
+    try:
+        yield viewer.url
+    finally:
+        viewer.stop()
+        thread.join(timeout=10)
 
 
 class Page:
     """A browser page on a viewer, with its console errors and requests recorded."""
 
     def __init__(self, browser, url: str, count_draws: bool = False):
+        self.url = url
         self.page = browser.new_page(viewport=VIEWPORT)
         self.errors: list[str] = []
         self.requests: list[str] = []
@@ -131,27 +127,27 @@ class Page:
             self.page.add_init_script(COUNT_CHART_DRAWS)
         self.page.goto(url)
 
+    def wait(self, js: str, arg=None, seconds: float = LOAD_S) -> None:
+        self.page.wait_for_function(js, arg=arg, timeout=1000 * seconds, polling=200)
+
     def wait_text(self, text: str, seconds: float = LOAD_S) -> None:
-        self.page.wait_for_function(
-            "(t) => document.body.innerText.includes(t)", arg=text, timeout=1000 * seconds
-        )
+        self.wait("(t) => document.body.innerText.includes(t)", text, seconds)
 
     def wait_input(self, value: str, seconds: float = LOAD_S) -> None:
         """Until an input (the time slider's field) shows ``value``."""
-        self.page.wait_for_function(
+        self.wait(
             "(v) => Array.from(document.querySelectorAll('input')).some((e) => e.value === v)",
-            arg=value,
-            timeout=1000 * seconds,
+            value,
+            seconds,
         )
 
     def settle(self, seconds: float = LOAD_S) -> None:
         """Until the page draws frames again (its first render compiles shaders for seconds)."""
-        self.page.wait_for_function(
+        self.wait(
             """() => new Promise((done) => { let n = 0; const t0 = performance.now();
                  const f = () => { n++; if (performance.now() - t0 < 500) requestAnimationFrame(f);
                  else done(n >= 3); }; requestAnimationFrame(f); })""",
-            timeout=1000 * seconds,
-            polling=1000,
+            seconds=seconds,
         )
 
     def view(self) -> np.ndarray:
@@ -164,20 +160,33 @@ class Page:
     def text(self) -> str:
         return self.page.evaluate("document.body.innerText")
 
-    def foreign_requests(self, url: str) -> list[str]:
-        origin = url.rstrip("/")
-        return [r for r in self.requests if not r.startswith((origin, "blob:" + origin, "data:"))]
+    def slider(self) -> float:
+        """The time slider's value [s]."""
+        return float(self.page.get_attribute("[role=slider]", "aria-valuenow"))
+
+    def draws(self) -> list[int]:
+        return self.page.evaluate("() => Array.from(window.__chartDraws.values())")
+
+    def charts(self) -> dict[str, np.ndarray]:
+        return {k: np.array(v) for k, v in self.page.evaluate(CHART_DATA).items()}
+
+    def assert_clean(self) -> None:
+        """No console error, no request but to the viewer."""
+        assert self.errors == [], self.errors
+        origin = "http://" + urllib.parse.urlsplit(self.url).netloc
+        foreign = [
+            r for r in self.requests if not r.startswith((origin, "blob:" + origin, "data:"))
+        ]
+        assert foreign == [], foreign
 
 
-def test_a_run_folder_is_drawn_and_two_times_differ(browser, cue_run):
-    served = Served(str(cue_run))
-    try:
-        pages = [Page(browser, served.url + f"?t={t}") for t in ("0.4", "1.6")]
+def test_a_run_folder_is_drawn_two_times_differ_and_it_plays(browser, cue_run):
+    with serving(folder=cue_run) as url:
+        pages = [Page(browser, url + f"?t={t}") for t in ("0.4", "1.6")]
         for p, t in zip(pages, ("0.4", "1.6")):
             p.wait_text("Legs, use of the nearest limit")
             p.wait_input(t)
             p.settle()
-        time.sleep(1.0)
         a, b = (p.view() for p in pages)
         for img in (a, b):  # not blank: the legs' colours and the plate on the background
             assert img.std() > 10 and len(np.unique(img.reshape(-1, 3), axis=0)) > 50
@@ -186,56 +195,121 @@ def test_a_run_folder_is_drawn_and_two_times_differ(browser, cue_run):
         text = pages[0].text()
         assert "cue: recorded motion m.csv on prototype" in text
         assert "specific force at the head" in text and "perceived angular velocity" in text
+        # Play from 0.4 s: the time moves on by itself; pause: it stays.
+        p = pages[0]
+        assert p.slider() == pytest.approx(0.4)
+        p.page.get_by_role("button", name="play", exact=True).click()
+        p.wait("() => Number(document.querySelector('[role=slider]').ariaValueNow) >= 0.8")
+        p.page.get_by_role("button", name="pause", exact=True).click()
+        p.page.get_by_role("button", name="play", exact=True).wait_for()
+        paused = p.slider()
+        time.sleep(0.5)
+        assert p.slider() == paused and 0.8 <= paused < 5.0
         for p in pages:
-            assert p.errors == [], p.errors
-            assert p.foreign_requests(served.url) == [], p.foreign_requests(served.url)
+            p.assert_clean()
             p.page.close()
-    finally:
-        served.stop()
 
 
-def test_a_live_session_updates_the_charts_at_20_hz(browser):
-    with FakeMotionComputer(duration=150.0, rate=30.0) as server:
-        host, port = server.address
-        served = Served("--live", f"{host}:{port}")
-        try:
-            p = Page(browser, served.url, count_draws=True)
-            p.wait_text("State engaged")
-            p.settle()
-            time.sleep(3.0)
-            rates = p.page.evaluate(DRAW_RATES, 3.0)
-            assert len(rates) == 4 and min(rates) >= 20.0, rates
-            text = p.text()
-            for words in ("mode mda", "Watchdog: newest host sample 4 ms old", "Ticks", "Packets"):
-                assert words in text, words
-            assert p.errors == [] and p.foreign_requests(served.url) == []
-            p.page.close()
-        finally:
-            served.stop()
+def _expected(title: str, t: np.ndarray, platform) -> np.ndarray:
+    """What a chart shows at times ``t``: the stand-in's sway at the head (its aircraft 1.2 times
+    the platform, perceived through the otolith's gain K for the force and a gain of 1 for the
+    rates, bands +-1 threshold about the aircraft's), in the chart's unit. Rows as uPlot's."""
+    u, ud, udd = (np.array(a) for a in zip(*(sway(platform, x) for x in t)))
+    f, w = head_motion(platform, u, ud, udd, DEFAULT_HEAD)
+    deg = 180.0 / np.pi
+    cue, gain, thr = {
+        "specific force at the head": (f, 1.0, None),
+        "angular velocity at the head": (deg * w, 1.0, None),
+        "perceived specific force": (f, OTOLITH["K"], THRESHOLDS[:3]),
+        "perceived angular velocity": (deg * w, 1.0, deg * THRESHOLDS[3:]),
+    }[_chart_key(title)]
+    aircraft, plat = 1.2 * gain * cue, gain * cue
+    rows = [t, *aircraft.T, *plat.T]
+    if thr is not None:
+        for i in range(3):
+            rows += [aircraft[:, i] - thr[i], aircraft[:, i] + thr[i]]
+    return np.array(rows)
 
 
-def test_a_run_folder_without_motion_or_broken_says_so(browser, cue_run, tmp_path):
+def _chart_key(title: str) -> str:
+    for key in (
+        "specific force at the head",
+        "angular velocity at the head",
+        "perceived specific force",
+        "perceived angular velocity",
+    ):
+        if title.startswith(key):
+            return key
+    raise AssertionError(f"a chart no one expects: {title}")
+
+
+def test_a_live_session_shows_what_the_motion_computer_sends_until_it_stops(browser):
+    platform = hp.Platform.default()
+    with (
+        FakeMotionComputer(duration=LOAD_S + 60.0, rate=30.0) as server,
+        serving(live=server.address) as url,
+    ):
+        p = Page(browser, url, count_draws=True)
+        p.wait_text("State engaged")
+        p.wait("() => window.__chartDraws.size === 4")
+        before, shown = p.draws(), p.charts()
+        assert len(shown) == 4, list(shown)
+        # Redrawn again and again with newer data (not at a rate: see the module's notes).
+        p.wait(
+            "([n, k]) => Array.from(window.__chartDraws.values()).every((d, i) => d >= n[i] + k)",
+            [before, REDRAWS],
+        )
+        later = p.charts()
+        for title, data in later.items():
+            assert data[0][-1] > shown[title][0][-1], title  # newer samples
+            assert data.shape[1] >= 20 and np.all(np.diff(data[0]) > 0), title
+            # The values sent, in the chart's unit and order, against the stand-in's motion.
+            want = _expected(title, data[0], platform)
+            assert data.shape == want.shape, title
+            np.testing.assert_allclose(data, want, rtol=1e-5, atol=1e-4, err_msg=title)
+        # The text: state, watchdog, and counters that agree with each other and with the
+        # session time shown beside them (the stand-in counts a tick a millisecond).
+        text = p.text()
+        for words in ("mode mda", "Watchdog: newest host sample 4 ms old, timeout 500 ms"):
+            assert words in text, words
+        session = float(re.search(r"session (\d+\.\d+) s", text).group(1))
+        ticks, misses = map(int, re.search(r"Ticks (\d+) · deadline misses (\d+)", text).groups())
+        m = re.search(r"received (\d+) · accepted (\d+) · rejected: (none|size (\d+))", text)
+        received, accepted, size = int(m[1]), int(m[2]), int(m[4] or 0)
+        assert abs(ticks / 1000 - session) <= 0.0051, (ticks, session)
+        assert misses == ticks // 5000 and received == ticks // 10
+        assert size == ticks // 2000 and accepted == received - size
+        # The stream stops: the page says so, and the charts stay where they were.
+        server.stop()
+        p.wait_text("no telemetry for", seconds=30)
+        frozen = p.charts()
+        time.sleep(1.0)
+        after = p.charts()
+        for title in frozen:
+            np.testing.assert_array_equal(after[title], frozen[title])
+        p.assert_clean()
+        p.page.close()
+
+
+def test_what_cannot_be_shown_says_why(browser, cue_run, tmp_path):
     tuned = tmp_path / "tuned"
     with RunFolder(tuned, make_meta("tune", 1, {})) as run:
         write_json(run.path("best.json"), {"genes": [1.0, 2.0]})
     broken = tmp_path / "broken"
     shutil.copytree(cue_run, broken)
     (broken / "series.npz").write_bytes(b"PK\x03\x04 cut short")
-    cases = (
-        (tuned, "written by `hexapilot tune`, which records no motion of the platform"),
-        (broken, "this run cannot be shown: series.npz does not read"),
-    )
-    for folder, words in cases:
-        served = Served(str(folder))
-        try:
-            p = Page(browser, served.url)
+    with contextlib.ExitStack() as stack:
+        nobody = FakeMotionComputer(answer=False)  # a bound port that never answers
+        stack.callback(nobody.sock.close)
+        cases = (
+            (dict(folder=tuned), "written by `hexapilot tune`, which records no motion"),
+            (dict(folder=broken), "this run cannot be shown: series.npz does not read"),
+            (dict(live=nobody.address), "waiting for the motion computer's telemetry at"),
+        )
+        pages = [
+            (Page(browser, stack.enter_context(serving(**where))), words) for where, words in cases
+        ]
+        for p, words in pages:
             p.wait_text(words)
-            assert p.errors == [], p.errors
+            p.assert_clean()
             p.page.close()
-        finally:
-            code = served.stop()
-        assert code == 2 if folder == tuned else code == 0, (code, served.stderr)
-        if folder == tuned:
-            assert "records no motion" in served.stderr
-    manifest = json.loads((broken / "manifest.json").read_text())
-    assert manifest["meta"]["command"] == "cue"
