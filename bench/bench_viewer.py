@@ -1,15 +1,18 @@
-"""What the viewer costs: CPU of `hexapilot view --live` with 0 and 3 browsers connected
-(Chromium on SwiftShader, loopback), and, once `hexapilot serve` exists, the motion computer's
-tick p99 with three viewers against none in the same run.
+"""What the viewer costs and how fast a page draws: `hexapilot view --live`'s CPU with 0 and 3
+browsers connected, the live charts' redraw rate and the 3-D view's frame rate measured in the
+page (headless Chromium on SwiftShader, loopback), and, once `hexapilot serve` exists, the
+motion computer's tick p99 with three viewers against none in the same run.
 
-    python bench/bench_viewer.py [--seconds 20]          # the viewer's CPU, against the
-                                                         # stand-in telemetry server
+    python bench/bench_viewer.py [--seconds 20]          # against the stand-in telemetry
     python bench/bench_viewer.py --serve [--seconds 60]  # tick p99, 0 then 3 viewers
 
 The first form runs the stand-in server of tests/python/fake_motion_computer.py (30 Hz) and
-one viewer process, then measures the viewer's CPU (user + system, from /proc) over
-``--seconds`` with no browser, then with three headless Chromium pages on it, and the
-browsers' own CPU. Figures are printed with the load average; nothing is written.
+one viewer process, then over ``--seconds`` each: the viewer's CPU (user + system, from /proc)
+with no browser; one page, counting in the page each chart's redraws (uPlot clears its canvas
+once per redraw) and the 3-D view's renders (three.js's ``renderer.info.render.frame``); three
+pages, the viewer's and the browsers' CPU and each page's chart rate. Figures are printed with
+the load average and the number of cores (a software renderer's rate is the CPU the load leaves
+it); nothing is written.
 
 The second form needs `hexapilot serve` (the motion computer, not there yet): it runs one
 session with its telemetry on loopback, ``--seconds`` with no viewer then ``--seconds`` with
@@ -42,6 +45,22 @@ FLAGS = [
     "--disable-gpu-rasterization",
 ]
 VIEWPORT = {"width": 1000, "height": 640}
+# Counts each uPlot canvas's redraws in the page (as the browser tests do).
+COUNT_CHART_DRAWS = """
+window.__chartDraws = new Map();
+const clear = CanvasRenderingContext2D.prototype.clearRect;
+CanvasRenderingContext2D.prototype.clearRect = function (...args) {
+  const c = this.canvas;
+  if (c && c.closest && c.closest('.uplot')) {
+    window.__chartDraws.set(c, (window.__chartDraws.get(c) || 0) + 1);
+  }
+  return clear.apply(this, args);
+};
+"""
+# The page's counts now: each chart's redraws, the 3-D renders, the page's clock [ms].
+COUNTS = """() => [Array.from(window.__chartDraws.values()),
+  ((window.__viserTestpoints || {}).rendererInfo || {render: {frame: 0}}).render.frame,
+  performance.now()]"""
 
 
 def cpu_seconds(pids) -> float:
@@ -87,12 +106,29 @@ def open_pages(pw, url: str, n: int):
     browser = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
     pages = [browser.new_page(viewport=VIEWPORT) for _ in range(n)]
     for p in pages:
+        p.add_init_script(COUNT_CHART_DRAWS)
         p.goto(url)
     for p in pages:
         p.wait_for_function(
-            "() => document.body.innerText.includes('State ')", timeout=120_000, polling=1000
+            "() => document.body.innerText.includes('State ') && window.__chartDraws.size === 4",
+            timeout=180_000,
+            polling=1000,
         )
     return browser, pages
+
+
+def page_rates(pages, seconds: float) -> list[tuple[float, float, float]]:
+    """Each page's slowest and fastest chart's redraws per second and its 3-D renders per
+    second over ``seconds``."""
+    c0 = [p.evaluate(COUNTS) for p in pages]
+    time.sleep(seconds)
+    out = []
+    for p, (d0, f0, t0) in zip(pages, c0):
+        d1, f1, t1 = p.evaluate(COUNTS)
+        dt = (t1 - t0) / 1000.0
+        rates = [(b - a) / dt for a, b in zip(d0, d1)]
+        out.append((min(rates), max(rates), (f1 - f0) / dt))
+    return out
 
 
 def measure(pids, seconds: float) -> float:
@@ -105,37 +141,52 @@ def viewer_cpu(seconds: float) -> None:
     from fake_motion_computer import FakeMotionComputer
     from playwright.sync_api import sync_playwright
 
-    load = os.getloadavg()
-    with FakeMotionComputer(duration=10 * seconds + 300) as server:
+    loads = [os.getloadavg()[0]]
+    with FakeMotionComputer(duration=20 * seconds + 600) as server:
         proc, url = start_view("--live", f"{server.address[0]}:{server.address[1]}")
         try:
             time.sleep(3.0)
             idle = measure([proc.pid], seconds)
+            loads.append(os.getloadavg()[0])
             with sync_playwright() as pw:
-                browser, _pages = open_pages(pw, url, 3)
-                time.sleep(10.0)  # past the pages' first render
+                browser, pages = open_pages(pw, url, 1)
+                time.sleep(5.0)  # past the page's first render
+                one = page_rates(pages, seconds)[0]
+                loads.append(os.getloadavg()[0])
+                browser.close()
+                browser, pages = open_pages(pw, url, 3)
+                time.sleep(5.0)
                 before = set(chromium_pids())
                 c_view, c_br = cpu_seconds([proc.pid]), cpu_seconds(before)
                 t0 = time.monotonic()
-                time.sleep(seconds)
+                three_pages = page_rates(pages, seconds)
                 dt = time.monotonic() - t0
                 three = (cpu_seconds([proc.pid]) - c_view) / dt
                 browsers = (cpu_seconds(before) - c_br) / dt
+                loads.append(os.getloadavg()[0])
                 browser.close()
         finally:
             proc.terminate()
             proc.wait(timeout=30)
     print(
-        f"load average before: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; after: {os.getloadavg()[0]:.2f}"
+        f"{os.cpu_count()} cores; load average (1 min) before and after each phase: "
+        + ", ".join(f"{x:.2f}" for x in loads)
     )
-    print(f"hexapilot view --live (telemetry at 30 Hz), CPU over {seconds:g} s:")
-    print(f"  no browser:        {100 * idle:6.1f} % of a core")
+    print(f"hexapilot view --live (telemetry at 30 Hz), over {seconds:g} s a phase:")
+    print(f"  the viewer's CPU, no browser:     {100 * idle:6.1f} % of a core")
     print(
-        f"  three browsers:    {100 * three:6.1f} % of a core (ratio {three / max(idle, 1e-9):.1f})"
+        f"  one page: charts redrawn {one[0]:.1f} to {one[1]:.1f} times a second, "
+        f"3-D view rendered {one[2]:.1f} times a second"
     )
     print(
-        f"  the three browsers themselves (Chromium, SwiftShader): {100 * browsers:6.1f} % of a core"
+        f"  the viewer's CPU, three pages:   {100 * three:6.1f} % of a core "
+        f"(ratio {three / max(idle, 1e-9):.1f})"
     )
+    print(
+        f"  the three pages themselves (Chromium, SwiftShader): {100 * browsers:6.1f} % of a core"
+    )
+    for i, (lo, hi, fr) in enumerate(three_pages):
+        print(f"  three pages, page {i + 1}: charts {lo:.1f} to {hi:.1f} /s, 3-D view {fr:.1f} /s")
 
 
 def serve_p99(seconds: float) -> int:
