@@ -49,7 +49,7 @@ FLAGS = [
 ]
 VIEWPORT = {"width": 1000, "height": 640}
 PANEL_X = 560  # the 3-D view is left of the control panel at this viewport
-LOAD_S = 90.0  # the longest wait for a page's first render on a loaded 2-core machine
+LOAD_S = 90.0  # the longest wait for anything of a page (its first render) on a loaded machine
 #: A live page must redraw every chart this many times with newer data (within LOAD_S).
 REDRAWS = 5
 
@@ -118,6 +118,7 @@ class Page:
     def __init__(self, browser, url: str, count_draws: bool = False):
         self.url = url
         self.page = browser.new_page(viewport=VIEWPORT)
+        self.page.set_default_timeout(1000 * LOAD_S)  # loading, clicks, screenshots
         self.errors: list[str] = []
         self.requests: list[str] = []
         self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" else None)
