@@ -133,6 +133,16 @@ def test_a_run_folder_without_motion_says_why(tmp_path):
         replay.load()
 
 
+def test_a_recorded_session_says_it_is_not_replayed_yet(tmp_path):
+    folder = tmp_path / "session"
+    with RunFolder(folder, make_meta("serve", None, {})) as run:
+        run.path("commands.bin").write_bytes(b"")
+    replay = open_run_folder(folder)
+    assert replay.runs == {} and replay.command == "serve"
+    assert "a session the motion computer recorded" in replay.message
+    assert "does not replay recorded sessions yet" in replay.message
+
+
 def test_broken_run_folders_say_what_is_broken(tmp_path, cue_run):
     import shutil
 

@@ -352,6 +352,16 @@ def open_run_folder(path: str | Path) -> Replay:
     meta = m.get("meta") if isinstance(m.get("meta"), dict) else {}
     command = meta.get("command")
     status = str(m.get("status", "unknown"))
+    if command == "serve":  # the motion computer's recorded session (docs/online.md)
+        return Replay(
+            folder,
+            command,
+            {},
+            "this is a session the motion computer recorded (`hexapilot serve --out`); the "
+            "viewer does not replay recorded sessions yet: follow a running one with "
+            "`hexapilot view --live HOST:PORT`",
+            status,
+        )
     if command not in MOTION_COMMANDS:
         return Replay(
             folder,
