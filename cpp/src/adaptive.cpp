@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "loop_kernel.hpp"
+
 namespace hexapilot {
 
 namespace {
@@ -73,10 +75,17 @@ void set_payload_parameters(Params& p, const Vec10& th) {
 }
 
 Mat6x10 payload_regressor(const Configuration& config, const Vec6& u_dot, const Vec6& a, double gravity) {
-  Vec3 omega, alpha0;
-  platform_angular(config, u_dot, omega, alpha0);
-  const Mat3& R = config.R_p;
-  const Mat3& E = config.E;
+  return payload_regressor(config.R_p, config.E, u_dot, a, gravity);
+}
+
+Mat6x10 payload_regressor(const Mat3& R, const Mat3& E, const Vec6& u_dot, const Vec6& a, double gravity) {
+  double Ea[3][3], ud[6];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) Ea[i][j] = E(i, j);
+  for (int i = 0; i < 6; ++i) ud[i] = u_dot[i];
+  V3T<double> w, al;
+  angular_terms(Ea, ud, w, al);  // Eq. A5 (loop_kernel.hpp)
+  const Vec3 omega(w.x, w.y, w.z), alpha0(al.x, al.y, al.z);
   // Inertial: the body origin's acceleration with gravity, and the angular acceleration.
   const Vec3 a_o(a[0], a[1], a[2] + gravity);
   const Vec3 alpha = E * a.tail<3>() + alpha0;
@@ -322,24 +331,30 @@ void AdaptiveState::reset(const Adaptation& ad, const Gains& gains, const Params
 namespace {
 
 // Unnormalised Gaussian memberships of x in n sets with centres -R + j spacing and standard
-// deviation width * spacing, relative to the nearest centre's (which gets 1): the firing
-// strengths are normalised afterwards, so the common factor drops out, and nothing underflows
-// near x. Evenly spaced centres make neighbouring ratios geometric: with d = (x - c_j*) / sigma
-// and delta = spacing / sigma = 1 / width, mu_{j+1} / mu_j = A q^(j - j*) above the nearest
-// centre j* and mu_{j-1} / mu_j = (q / A) q^(j* - j) below it, A = exp(d delta - delta^2 / 2),
-// q = exp(-delta^2): one exp per input instead of n. Returns the sum.
+// deviation sigma = width * spacing, relative to the nearest centre's, which is the largest and
+// gets 1 (log-sum-exp's shift: the firing strengths are normalised afterwards, so the common
+// factor drops out, and no membership can overflow or turn the normalisation into 0/0, however
+// narrow the sets). Evenly spaced centres make neighbouring ratios geometric: with
+// d = (x - c_j*) / sigma and delta = spacing / sigma = 1 / width,
+//   mu_{j*+1} / mu_j* = exp(delta d - delta^2 / 2),  mu_{j*-1} / mu_j* = exp(-delta d - delta^2 / 2),
+// each further ratio q = exp(-delta^2) times the one before. Both exponents are <= 0 in the
+// direction that has centres (|d| <= delta / 2 between the end centres, and beyond an end only
+// the inward side exists), so the ratios lie in [0, 1] and underflow only to 0. Two exps per
+// input instead of n. Returns the sum (>= 1).
 double gaussian_memberships(double x, double R, int n, double width, double q, double* mu) {
   const double spacing = 2.0 * R / (n - 1), delta = 1.0 / width;
-  long js = std::lround((x + R) / spacing);
-  js = js < 0 ? 0 : (js > n - 1 ? n - 1 : js);
-  const int j0 = static_cast<int>(js);
+  const double position = (x + R) / spacing;  // the nearest centre, clamped to the ends
+  const int j0 = !(position > 0.0) ? 0 : position >= n - 1 ? n - 1 : static_cast<int>(std::lround(position));
   const double d = (x - (-R + j0 * spacing)) / (width * spacing);
-  const double A = std::exp(d * delta - 0.5 * delta * delta);
   double sum = mu[j0] = 1.0;
-  double v = 1.0, ratio = A;
-  for (int j = j0 + 1; j < n; ++j, ratio *= q) sum += (mu[j] = v *= ratio);
-  v = 1.0, ratio = q / A;
-  for (int j = j0 - 1; j >= 0; --j, ratio *= q) sum += (mu[j] = v *= ratio);
+  if (j0 + 1 < n) {
+    double v = 1.0, ratio = std::exp(d * delta - 0.5 * delta * delta);
+    for (int j = j0 + 1; j < n; ++j, ratio *= q) sum += (mu[j] = v *= ratio);
+  }
+  if (j0 > 0) {
+    double v = 1.0, ratio = std::exp(-d * delta - 0.5 * delta * delta);
+    for (int j = j0 - 1; j >= 0; --j, ratio *= q) sum += (mu[j] = v *= ratio);
+  }
   return sum;
 }
 
@@ -370,9 +385,10 @@ Vec6 AdaptiveState::fuzzy(const Vec6& e, const Vec6& e_dot, bool record) {
   return f;
 }
 
-Vec6 AdaptiveState::force(const ReducedDynamics& dyn, const Configuration& config, const Vec6& u_dot,
-                          const Vec6& e, const Vec6& e_dot, const Vec6& u_ddot_d, bool record) {
-  Vec6 a = commanded_acceleration(*gains_, e, e_dot, u_ddot_d);
+Vec6 AdaptiveState::force(const Mat6& Mbar, const Vec6& hbar, const Mat3& R_p, const Mat3& E,
+                          const Vec6& u_dot, const Vec6& e, const Vec6& e_dot, const Vec6& a_outer,
+                          bool record) {
+  Vec6 a = a_outer;
   switch (ad_->kind) {
     case Augmentation::none:
       break;
@@ -391,12 +407,12 @@ Vec6 AdaptiveState::force(const ReducedDynamics& dyn, const Configuration& confi
     }
     case Augmentation::adaptive: {
       // Bbar tau = Y theta_hat + legs' part = Mbar a + hbar + Y (theta_hat - theta_model).
-      const Mat6x10 Y = payload_regressor(config, u_dot, a, gravity_);
+      const Mat6x10 Y = payload_regressor(R_p, E, u_dot, a, gravity_);
       if (record) theta_step_ = rates_.cwiseProduct(Y.transpose() * (e_dot + lambda_.cwiseProduct(e)));
-      return dyn.Mbar * a + dyn.hbar + Y * (theta_hat_ - theta0_);
+      return Mbar * a + hbar + Y * (theta_hat_ - theta0_);
     }
   }
-  return dyn.Mbar * a + dyn.hbar;
+  return Mbar * a + hbar;
 }
 
 void AdaptiveState::project_theta() {
