@@ -15,7 +15,7 @@ import hexapilot as hp
 
 @pytest.fixture(scope="module")
 def p():
-    return hp.Platform.default()
+    return hp.Platform()
 
 
 # --- parameters -------------------------------------------------------------------------------
@@ -52,7 +52,7 @@ def test_default_is_mechanism_md(p):
     np.testing.assert_allclose(p.home_pose, [0, 0, 0.346, 0, 0, 0])
     assert p.radius == pytest.approx(0.15)
     np.testing.assert_allclose(hp.cost_weights(p), [1, 1, 1, 0.15, 0.15, 0.15])
-    assert hp.Platform().platform_mass == hp.Platform.default().platform_mass
+    assert hp.Platform().platform_mass == hp.Platform().platform_mass
 
 
 def test_every_parameter_is_a_validated_attribute():

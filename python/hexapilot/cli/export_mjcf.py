@@ -26,7 +26,7 @@ def cmd_export_mjcf(args) -> int:
     if args.scenario is not None:
         plant = load_scenario(args.scenario).make_plant()
     else:
-        plant = Platform.default()
+        plant = Platform()
     if args.platform_mass is not None:
         try:
             plant.platform_mass = args.platform_mass
@@ -64,7 +64,7 @@ def register(sub) -> None:
     p = sub.add_parser(
         "export-mjcf",
         help="write the mechanism as a MuJoCo MJCF model",
-        description="Write the platform (default: Platform.default(), or a "
+        description="Write the platform (default: Platform(), or a "
         "scenario's plant) as MJCF for MuJoCo (hexapilot.mjcf).",
     )
     p.add_argument("--out", required=True, metavar="FILE.xml")

@@ -39,12 +39,20 @@ import numpy as np
 
 from hexapilot import _core
 from hexapilot.controllers import controller_from_genes
-from hexapilot.cueing.chain import DEFAULT_GAINS, follow, prepare_motion, wash, workspace_ranges
+from hexapilot.cueing.chain import (
+    check_chain_samples,
+    check_head,
+    default_washout,
+    follow,
+    prepare_motion,
+    wash,
+    workspace_ranges,
+)
 from hexapilot.cueing.head import DEFAULT_HEAD
 from hexapilot.cueing.motion import AircraftMotion
 from hexapilot.genes import GeneBounds, check_controller, cueing_bounds
 from hexapilot.params_io import platform_from_dict, platform_to_dict
-from hexapilot.simulation import LOOP_DEFAULTS, map_threads
+from hexapilot.simulation import LOOP_DEFAULTS, check_threads, map_threads
 from hexapilot.tuning.problem import AGGREGATES, aggregate_costs
 
 __all__ = [
@@ -89,14 +97,15 @@ class CueingProblem:
         The washout parameters to tune (parameter or field names, :func:`~hexapilot.genes.cueing_bounds`);
         default all 32.
     washout : ClassicalWashout, optional
-        The base washout: the value of every parameter not tuned; default ``ClassicalWashout()``.
+        The base washout: the value of every parameter not tuned; default the platform's
+        preset's (:func:`hexapilot.cueing.default_washout`).
     platform : Platform, optional
-        The plant and the controller's model; default :meth:`hexapilot.Platform.default`.
+        The plant and the controller's model; default ``Platform()`` (the prototype preset).
     controller : {"ctc", "nct"}
         The controller in the loop.
     controller_genes : array_like (G_c,), optional
-        Its genes when not tuned (and the base when they are); default CTC with
-        :data:`hexapilot.cueing.chain.DEFAULT_GAINS` (needed for "nct").
+        Its genes when not tuned (and the base when they are); default the platform's preset's
+        (:class:`hexapilot.Preset`: CTC), so needed for another kind.
     tune_controller : bool
         Append the controller's genes to the tuned ones (bounds
         :data:`hexapilot.genes.DEFAULT_BOUNDS`).
@@ -156,16 +165,33 @@ class CueingProblem:
             )
         if not (math.isfinite(self.dt) and self.dt > 0):
             raise ValueError(f"dt: must be > 0 s, got {self.dt}")
+        if self.threads is not None:
+            self.threads = check_threads(self.threads)
         self.controller = check_controller(self.controller)
-        self.washout = _core.ClassicalWashout() if self.washout is None else self.washout.copy()
-        self.platform = _core.Platform.default() if self.platform is None else self.platform
+        # A copy: the problem caches the platform's home and ranges, so another thread or a
+        # later change of the caller's platform must not reach its runs.
+        if self.platform is not None and not isinstance(self.platform, _core.Platform):
+            raise TypeError(f"platform must be a Platform, got {type(self.platform).__name__}")
+        self.platform = _core.Platform() if self.platform is None else self.platform.copy()
+        self.washout = (
+            default_washout(self.platform) if self.washout is None else self.washout.copy()
+        )
         if self.controller_genes is None:
-            if self.controller != "ctc":
-                raise ValueError("controller_genes: needed for an NCT in the loop")
-            self.controller_genes = [DEFAULT_GAINS["kv"], DEFAULT_GAINS["kp"]] * 6
+            rec = _core.Preset(self.platform.preset_name)
+            if self.controller != rec.controller:
+                raise ValueError(
+                    f"controller_genes: needed for {self.controller!r} in the loop (the preset "
+                    f"{rec.name!r} gives genes for {rec.controller!r})"
+                )
+            self.controller_genes = rec.controller_genes
         self.controller_genes = np.array(self.controller_genes, dtype=float).reshape(-1)
         controller_from_genes(self.controller, self.platform, self.controller_genes)  # validates
-        self.head = np.array(DEFAULT_HEAD if self.head is None else self.head, dtype=float)
+        self.head = check_head(DEFAULT_HEAD if self.head is None else self.head)
+        for name, m in zip(self.names, self.motions):  # before anything is resampled
+            try:
+                check_chain_samples(m.duration, self.dt)
+            except ValueError as e:
+                raise ValueError(f"motions[{name!r}]: {e}") from None
         if not isinstance(self.bounds, GeneBounds):
             self.bounds = cueing_bounds(
                 self.genes, self.bounds, self.controller if self.tune_controller else None
