@@ -17,16 +17,8 @@ from hexapilot.online.telemetry import HEAD_SERIES
 from hexapilot.paper import paper_genes
 from hexapilot.studies import runs
 from hexapilot.viewer.charts import window
-from hexapilot.viewer.legs import COLOURS, WARN, leg_colours, leg_usage
+from hexapilot.viewer.legs import COLOURS, WARN, leg_colours, leg_use
 from hexapilot.viewer.runfolder import BrokenRun, NotARunFolder, open_run_folder
-
-LIMITS = {
-    "crank_angle_min": -1.45,
-    "crank_angle_max": 0.20,
-    "crank_rate_max": 6.0,
-    "torque_max": 4.0,
-    "rod_angle_max": 0.61,
-}
 
 
 @pytest.fixture(scope="module")
@@ -197,19 +189,19 @@ def test_a_failed_run_is_shown_with_its_status(tmp_path, cue_run):
 # --- legs ----------------------------------------------------------------------------------
 
 
-def test_leg_usage_is_zero_at_home_at_rest_without_torque():
+def test_leg_use_is_zero_at_home_at_rest_without_torque():
     p = hp.Platform.default()
-    np.testing.assert_allclose(
-        leg_usage(p, p.home_pose, np.zeros(6), np.zeros(6), LIMITS), 0, atol=1e-12
-    )
+    use, _ = leg_use(p, p.home_pose, np.zeros(6), np.zeros(6))
+    np.testing.assert_allclose(use, 0, atol=1e-12)
 
 
-def test_leg_usage_of_torque_and_rate_alone():
+def test_leg_use_of_torque_and_rate_alone_names_the_limit():
     p = hp.Platform.default()
-    tau = np.array([0, 0, 2.0, 0, -3.0, 0])  # N m, of torque_max 4
-    np.testing.assert_allclose(
-        leg_usage(p, p.home_pose, np.zeros(6), tau, LIMITS), tau.__abs__() / 4
-    )
+    tau_max = p.limits.torque_max
+    tau = np.array([0, 0, 0.5, 0, -0.75, 0]) * tau_max
+    use, nearest = leg_use(p, p.home_pose, np.zeros(6), tau)
+    np.testing.assert_allclose(use, np.abs(tau) / tau_max, atol=1e-12)
+    assert nearest[2] == nearest[4] == "torque"
     # A heave rate: every crank turns at beta_dot = (d beta / dZ) Z_dot, by finite differences.
     h, v = 1e-6, 0.05
     du = np.zeros(6)
@@ -219,12 +211,12 @@ def test_leg_usage_of_torque_and_rate_alone():
     ) / (2 * h)
     ud = np.zeros(6)
     ud[2] = v
-    np.testing.assert_allclose(
-        leg_usage(p, p.home_pose, ud, np.zeros(6), LIMITS), np.abs(dbeta * v) / 6.0, rtol=1e-6
-    )
+    use, nearest = leg_use(p, p.home_pose, ud, np.zeros(6))
+    np.testing.assert_allclose(use, np.abs(dbeta * v) / p.limits.crank_rate_max, rtol=1e-6)
+    assert nearest == ["crank rate"] * 6
 
 
-def _heave_where(p, f, lo, hi):
+def _heave_where(f, lo, hi):
     """The Z (bisection) where f(Z) crosses 0, f(lo) < 0 < f(hi)."""
     for _ in range(60):
         mid = 0.5 * (lo + hi)
@@ -232,31 +224,34 @@ def _heave_where(p, f, lo, hi):
     return 0.5 * (lo + hi)
 
 
-def test_leg_usage_reaches_one_where_a_crank_reaches_its_stop():
+def test_leg_use_reaches_one_where_a_crank_reaches_its_stop():
     """Heaving up from home turns every crank up towards crank_angle_min; where a crank's angle
-    (from the inverse kinematics) equals the stop, its use is 1, and below that less."""
+    (from the inverse kinematics) equals the stop, its use is at least 1 (1 if the crank angle
+    is the nearest limit), and half way up it is below 1."""
     p = hp.Platform.default()
     home = np.asarray(p.home_pose, float)
+    stop = p.limits.crank_angle_min
 
     def beta_minus_stop(z):
         u = home.copy()
         u[2] = z
-        return LIMITS["crank_angle_min"] - p.inverse_kinematics(u)[6]
+        return stop - p.inverse_kinematics(u)[6]
 
-    z = _heave_where(p, beta_minus_stop, home[2], home[2] + 0.12)
+    z = _heave_where(beta_minus_stop, home[2], home[2] + 0.12)
     u = home.copy()
     u[2] = z
-    cranks = dict(LIMITS, rod_angle_max=np.pi)  # the crank angles alone
-    usage = leg_usage(p, u, np.zeros(6), np.zeros(6), cranks)
-    np.testing.assert_allclose(usage, 1.0, atol=1e-6)  # all six alike: heave is symmetric
+    use, nearest = leg_use(p, u, np.zeros(6), np.zeros(6))
+    assert np.all(use >= 1.0 - 1e-6)
+    for x, name in zip(use, nearest):
+        assert name != "crank angle" or abs(x - 1.0) < 1e-6
     u[2] = home[2] + 0.5 * (z - home[2])
-    assert 0.2 < leg_usage(p, u, np.zeros(6), np.zeros(6), cranks).max() < 0.99
+    assert 0.2 < leg_use(p, u, np.zeros(6), np.zeros(6))[0].max() < 0.99
 
 
-def test_leg_usage_of_a_rod_end_against_the_angle_between_rods():
+def test_leg_use_of_a_rod_end_against_the_angle_between_rods():
     """A pure yaw turns the platform's rod ends: the upper end's misalignment is the angle
     between the rod at the pose and at home, both in the platform's frame, from the joints'
-    positions (geometry) alone."""
+    positions (geometry) alone; a leg's use is at least that over rod_angle_max."""
     from hexapilot.geometry import geometry
     from hexapilot.rotations import matrix_from_euler
 
@@ -264,7 +259,6 @@ def test_leg_usage_of_a_rod_end_against_the_angle_between_rods():
     home = np.asarray(p.home_pose, float)
     u = home.copy()
     u[5] = 0.15
-    limits = dict(LIMITS, crank_angle_min=-3.0, crank_angle_max=3.0)  # the rods dominate
 
     def rods_in_platform(pose):
         g = geometry(p, pose)
@@ -273,9 +267,15 @@ def test_leg_usage_of_a_rod_end_against_the_angle_between_rods():
 
     a, b = rods_in_platform(u), rods_in_platform(home)
     upper = np.arccos(np.clip(np.einsum("ij,ij->i", a, b), -1, 1))
-    usage = leg_usage(p, u, np.zeros(6), np.zeros(6), limits)
-    assert np.all(usage >= upper / limits["rod_angle_max"] - 1e-9)
-    assert usage.max() > 0.05
+    use, _ = leg_use(p, u, np.zeros(6), np.zeros(6))
+    assert np.all(use >= upper / p.limits.rod_angle_max - 1e-7)
+    assert use.max() > 0.05
+
+
+def test_leg_use_outside_the_workspace_raises():
+    p = hp.Platform.default()
+    with pytest.raises(hp.WorkspaceError):
+        leg_use(p, p.home_pose + np.r_[0, 0, 3 * p.radius, 0, 0, 0], np.zeros(6), np.zeros(6))
 
 
 def test_leg_colours_go_green_yellow_red():

@@ -28,7 +28,7 @@ import viser
 from hexapilot._core import Platform
 from hexapilot.online.telemetry import HEAD_SERIES, TelemetrySubscriber
 from hexapilot.viewer.charts import WINDOW_S, CueCharts, window
-from hexapilot.viewer.legs import leg_colours, leg_usage
+from hexapilot.viewer.legs import leg_colours, leg_use
 from hexapilot.viewer.runfolder import BrokenRun, Motion, Replay
 from hexapilot.viewer.scene import PlatformDrawing, camera_for
 
@@ -64,16 +64,6 @@ _ADDRESS_SCRIPT = (
     "el.dispatchEvent(new Event('input',{bubbles:true}));};find();})()\">"
 ).replace("MARKER", ADDRESS_MARKER.replace("'", "&#39;"))
 
-# Until the platform's own limits are in the core: the prototype's stops, rates, rod-end cone
-# and torque (provisional; the leg colours use them through leg_usage).
-PROVISIONAL_LIMITS = {
-    "crank_angle_min": -1.45,
-    "crank_angle_max": 0.20,
-    "crank_rate_max": 6.0,
-    "torque_max": 4.0,
-    "rod_angle_max": 0.61,
-}
-
 
 class PortInUse(OSError):
     """The port asked for is taken (viser would have moved to another one)."""
@@ -86,8 +76,10 @@ def _escape(text: str) -> str:
     return text
 
 
-def _usage_text(usage: np.ndarray) -> str:
-    cells = " · ".join(f"{n + 1}: {100 * x:.0f} %" for n, x in enumerate(usage))
+def _usage_text(usage: np.ndarray, nearest: list[str]) -> str:
+    cells = " · ".join(
+        f"{n + 1}: {100 * x:.0f} % ({what})" for n, (x, what) in enumerate(zip(usage, nearest))
+    )
     return f"**Legs**, use of the nearest limit: {cells}"
 
 
@@ -127,10 +119,10 @@ class _Page:
     def show(self, u, u_dot, tau, text: bool = True) -> np.ndarray:
         """Draw a state (and, if ``text``, write the legs' use); returns the legs' use."""
         assert self.drawing is not None and self.platform is not None
-        usage = leg_usage(self.platform, u, u_dot, tau, PROVISIONAL_LIMITS)
+        usage, nearest = leg_use(self.platform, u, u_dot, tau)
         self.drawing.update(u, leg_colours(usage))
         if text:
-            self.legs.content = _usage_text(usage)
+            self.legs.content = _usage_text(usage, nearest)
         return usage
 
 
