@@ -52,7 +52,7 @@ class FakeMotionComputer:
     """
 
     def __init__(self, duration=20.0, rate=tm.DEFAULT_RATE_HZ, platform=None, answer=True):
-        self.platform = platform or hp.Platform.default()
+        self.platform = platform or hp.Platform.preset("prototype")
         self.duration = float(duration)
         self.rate = float(rate)
         self.answer = answer

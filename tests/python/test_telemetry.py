@@ -113,7 +113,7 @@ def test_deeply_nested_json_is_refused_not_a_crash():
 
 
 def _platform_message():
-    p = hp.Platform.default()
+    p = hp.Platform.preset("prototype")
     return {
         "type": "platform",
         "platform": p.to_dict(),
@@ -129,7 +129,9 @@ def test_encode_round_trips_every_type():
     np.testing.assert_array_equal(back["crank_angle"], t["crank_angle"])
     assert back["counters"] == t["counters"] and back["watchdog"] == t["watchdog"]
     m = tm.decode(tm.encode(_platform_message()))
-    assert hp.Platform.from_dict(m["platform"]).to_dict() == hp.Platform.default().to_dict()
+    assert (
+        hp.Platform.from_dict(m["platform"]).to_dict() == hp.Platform.preset("prototype").to_dict()
+    )
     assert tm.decode(tm.encode({"type": "subscribe", "rate": 20, "platform": True}))["rate"] == 20
     assert tm.decode(tm.encode({"type": "refused", "reason": "full"}))["reason"] == "full"
 

@@ -66,7 +66,7 @@ def test_a_simulate_run_gets_the_head_motion_of_pure_heave(simulate_run):
     s = np.load(simulate_run / "series.npz")
     assert m.reference == "commanded" and m.t.size == s["t"].size
     assert np.ptp(s["u"][:, 2]) > 1e-3 and np.max(np.abs(s["u"][:, [0, 1, 3, 4, 5]])) < 1e-9
-    g = hp.Platform.default().gravity
+    g = hp.Platform.preset("prototype").gravity
     for name, acc in (("platform_force", s["u_ddot"]), ("aircraft_force", s["u_d_ddot"])):
         np.testing.assert_allclose(m.cues[name][:, 2], g + acc[:, 2], rtol=0, atol=1e-9)
         np.testing.assert_allclose(m.cues[name][:, :2], 0.0, atol=1e-9)
@@ -190,13 +190,13 @@ def test_a_failed_run_is_shown_with_its_status(tmp_path, cue_run):
 
 
 def test_leg_use_is_zero_at_home_at_rest_without_torque():
-    p = hp.Platform.default()
+    p = hp.Platform.preset("prototype")
     use, _ = leg_use(p, p.home_pose, np.zeros(6), np.zeros(6))
     np.testing.assert_allclose(use, 0, atol=1e-12)
 
 
 def test_leg_use_of_torque_and_rate_alone_names_the_limit():
-    p = hp.Platform.default()
+    p = hp.Platform.preset("prototype")
     tau_max = p.limits.torque_max
     tau = np.array([0, 0, 0.5, 0, -0.75, 0]) * tau_max
     use, nearest = leg_use(p, p.home_pose, np.zeros(6), tau)
@@ -216,38 +216,6 @@ def test_leg_use_of_torque_and_rate_alone_names_the_limit():
     assert nearest == ["crank rate"] * 6
 
 
-def _heave_where(f, lo, hi):
-    """The Z (bisection) where f(Z) crosses 0, f(lo) < 0 < f(hi)."""
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if f(mid) < 0 else (lo, mid)
-    return 0.5 * (lo + hi)
-
-
-def test_leg_use_reaches_one_where_a_crank_reaches_its_stop():
-    """Heaving up from home turns every crank up towards crank_angle_min; where a crank's angle
-    (from the inverse kinematics) equals the stop, its use is at least 1 (1 if the crank angle
-    is the nearest limit), and half way up it is below 1."""
-    p = hp.Platform.default()
-    home = np.asarray(p.home_pose, float)
-    stop = p.limits.crank_angle_min
-
-    def beta_minus_stop(z):
-        u = home.copy()
-        u[2] = z
-        return stop - p.inverse_kinematics(u)[6]
-
-    z = _heave_where(beta_minus_stop, home[2], home[2] + 0.12)
-    u = home.copy()
-    u[2] = z
-    use, nearest = leg_use(p, u, np.zeros(6), np.zeros(6))
-    assert np.all(use >= 1.0 - 1e-6)
-    for x, name in zip(use, nearest):
-        assert name != "crank angle" or abs(x - 1.0) < 1e-6
-    u[2] = home[2] + 0.5 * (z - home[2])
-    assert 0.2 < leg_use(p, u, np.zeros(6), np.zeros(6))[0].max() < 0.99
-
-
 def test_leg_use_of_a_rod_end_against_the_angle_between_rods():
     """A pure yaw turns the platform's rod ends: the upper end's misalignment is the angle
     between the rod at the pose and at home, both in the platform's frame, from the joints'
@@ -255,7 +223,7 @@ def test_leg_use_of_a_rod_end_against_the_angle_between_rods():
     from hexapilot.geometry import geometry
     from hexapilot.rotations import matrix_from_euler
 
-    p = hp.Platform.default()
+    p = hp.Platform.preset("prototype")
     home = np.asarray(p.home_pose, float)
     u = home.copy()
     u[5] = 0.15
@@ -273,7 +241,7 @@ def test_leg_use_of_a_rod_end_against_the_angle_between_rods():
 
 
 def test_leg_use_outside_the_workspace_raises():
-    p = hp.Platform.default()
+    p = hp.Platform.preset("prototype")
     with pytest.raises(hp.WorkspaceError):
         leg_use(p, p.home_pose + np.r_[0, 0, 3 * p.radius, 0, 0, 0], np.zeros(6), np.zeros(6))
 

@@ -245,7 +245,7 @@ def _chart_key(title: str) -> str:
 
 
 def test_a_live_session_shows_what_the_motion_computer_sends_until_it_stops(browser):
-    platform = hp.Platform.default()
+    platform = hp.Platform.preset("prototype")
     with (
         FakeMotionComputer(duration=LOAD_S + 60.0, rate=30.0) as server,
         serving(live=server.address) as url,
