@@ -1,5 +1,5 @@
 """The ``hexapilot`` command line: simulate, tune, reproduce, animate, export-mjcf, scenarios, fly, cue,
-cue-all, omct.
+cue-all, omct, view.
 
 Every command that writes results writes a run folder: the scenario used (``config.toml``),
 results as CSV / npz / JSON, figures as PNG, and ``manifest.json`` last (with ``status``).
@@ -32,6 +32,7 @@ from hexapilot.cli import (
     serve,
     simulate,
     tune,
+    view,
 )
 from hexapilot.cli.options import CliError, eprint
 from hexapilot.io import RunFolderError, version
@@ -65,6 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
         omct,
         serve,
         send,
+        view,
     ):
         command.register(sub)  # fly and cue come from cli/cue.py (docs/cueing.md)
     return ap
