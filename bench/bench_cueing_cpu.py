@@ -36,7 +36,7 @@ def main(argv=None) -> int:
     dt = 1e-3
 
     motion = cu.fly("737", "turn", duration=3.0 if args.quick else 30.0)
-    p = hp.Platform.default()
+    p = hp.Platform()
     ctrl, washout = cu.default_controller(p), cu.default_washout(p)
     ranges = cu.workspace_ranges(p)
     r0 = cu.cue(motion, washout, p, ctrl, dt=dt, ranges=ranges)

@@ -34,15 +34,20 @@ Vec6 six(const py::object& obj, const char* name) {
   return v;
 }
 
-PipelineSettings settings_of(double dt, const py::object& head, bool hold, const py::object& torque_limit,
-                             const py::object& ranges, const std::string& source) {
+// The settings from the Python arguments, each checked where it enters (as_number, as_name: a
+// bool or a string is no number, a number no name).
+PipelineSettings settings_of(const py::handle& dt_obj, const py::object& head, bool hold,
+                             const py::object& torque_limit, const py::object& ranges,
+                             const py::handle& source_obj) {
+  const double dt = as_number(dt_obj, "dt");
+  const std::string source = as_name(source_obj, "source");
   PipelineSettings s;
   s.loop.dt = dt;
   s.loop.hold = hold;
   if (!torque_limit.is_none()) {
     s.loop.saturate = true;
     if (py::isinstance<py::float_>(torque_limit) || py::isinstance<py::int_>(torque_limit))
-      s.loop.torque_limit = Vec6::Constant(py::cast<double>(torque_limit));
+      s.loop.torque_limit = Vec6::Constant(as_number(torque_limit, "torque_limit"));
     else
       s.loop.torque_limit = as_vector<6>(torque_limit, "torque_limit");
   }
@@ -200,8 +205,8 @@ end. With source="measured", push_measured(force, rate, u, u_dot, u_ddot) or pus
 rate, beta, beta_dot) give the platform's state at the sample the push completes. run(force, rate)
 is reset, every push and finish over (N, 3) series in one call (GIL released).)doc")
       .def(py::init([](const Platform& plant, const Controller& controller, const WashoutParams& washout,
-                       double dt, const py::object& head, bool hold, const py::object& torque_limit,
-                       const py::object& ranges, const std::string& source) {
+                       const NumberArg& dt, const py::object& head, bool hold, const py::object& torque_limit,
+                       const py::object& ranges, const NameArg& source) {
              const PipelineSettings s = settings_of(dt, head, hold, torque_limit, ranges, source);
              try {
                return std::make_unique<CueingPipeline>(plant, controller, washout, s);
@@ -305,9 +310,9 @@ is reset, every push and finish over (N, 3) series in one call (GIL released).)d
       "_cueing_batch",
       [](const Platform& plant, const Platform& model, const Controller& controller,
          const py::object& washout_rows, const py::object& controller_rows, const py::list& motions,
-         double dt, const py::object& head, bool hold, const py::object& torque_limit,
+         const NumberArg& dt, const py::object& head, bool hold, const py::object& torque_limit,
          const py::object& ranges, int threads, int lanes) {
-        const PipelineSettings s = settings_of(dt, head, hold, torque_limit, ranges, "simulated");
+        const PipelineSettings s = settings_of(dt, head, hold, torque_limit, ranges, py::str("simulated"));
         auto W = rows_of(washout_rows, "washout_rows", kWashoutParameters);
         const py::ssize_t n = W.shape(0);
         RowsArray C;

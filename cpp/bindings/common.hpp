@@ -6,6 +6,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <pybind11/typing.h>
 
 #include <string>
 
@@ -28,7 +29,19 @@ Errors& errors();
 // ParameterError for a refused parameter set, with .parameter (may be "").
 [[noreturn]] void raise_parameter(const std::string& message, const std::string& parameter);
 
-// A float64 numpy array (C order, any shape) from any array-like of numbers, or TypeError naming `name`.
+// Arguments that any object passes into, for as_number and as_name to check and name (pybind11's
+// own conversion answers "incompatible function arguments"); the stub still types them.
+using NumberArg = py::typing::Union<double>;
+using NameArg = py::typing::Union<std::string>;
+
+// A real number (int or float, never a bool or a string), or TypeError naming `name`.
+double as_number(const py::handle& v, const std::string& name);
+
+// A preset's name (a str), or TypeError naming `name`.
+std::string as_name(const py::handle& v, const std::string& name);
+
+// A float64 numpy array (C order, any shape) from any array-like of numbers (booleans refused),
+// or TypeError naming `name`.
 py::array_t<double> as_array_any(const py::handle& obj, const char* name);
 
 // A float64 numpy array of the given shape from any array-like, or TypeError / ValueError that
@@ -49,5 +62,6 @@ void init_loop(py::module_& m);
 void init_cueing(py::module_& m);
 void init_adaptive(py::module_& m);
 void init_pipeline(py::module_& m);
+void init_preset(py::module_& m);
 
 }  // namespace hexapilot::bindings
