@@ -18,6 +18,7 @@
 #include "hexapilot/cueing.hpp"
 #include "hexapilot/loop.hpp"
 #include "hexapilot/pipeline.hpp"
+#include "hexapilot/preset.hpp"
 #include "hexapilot/vestibular.hpp"
 #include "hexapilot/washout.hpp"
 
@@ -311,7 +312,7 @@ TEST(FailedAxis, IsTheLargestShareOfAchievedAndCommanded) {
 
 TEST(WorkspaceRanges, BoundTheReachablePureAxisPoses) {
   for (const char* name : {"prototype", "full_scale"}) {
-    const Platform p(preset_params(name));
+    const Platform p(preset(name));
     const double tol = 1e-4;
     const AxisRanges r = workspace_ranges(p, tol);
     Configuration c;
@@ -399,7 +400,7 @@ std::vector<CueingSample> stream(CueingPipeline& p, const std::vector<AircraftSa
 }
 
 TEST(Pipeline, StreamingEqualsTheRouteOverWholeSeries) {
-  const Platform p(preset_params("prototype"));
+  const Platform p(preset("prototype"));
   const std::vector<AircraftSample> s = manoeuvre(2001, 1e-3);
   for (bool hold : {true, false}) {
     const SeriesRoute r = series_route(p, s, hold);
@@ -448,7 +449,7 @@ TEST(Pipeline, StreamingEqualsTheRouteOverWholeSeries) {
 }
 
 TEST(Pipeline, RefusesANonFiniteSampleAndKeepsItsState) {
-  const Platform p(preset_params("prototype"));
+  const Platform p(preset("prototype"));
   const std::vector<AircraftSample> s = manoeuvre(600, 1e-3);
   CueingPipeline clean(p, default_ctc(p), WashoutParams(), pipeline_settings(true));
   const std::vector<CueingSample> expected = stream(clean, s);
@@ -485,7 +486,7 @@ TEST(Pipeline, RefusesANonFiniteSampleAndKeepsItsState) {
 }
 
 TEST(Pipeline, ARunThePlatformCannotFollowEndsWithItsStatusAndAxis) {
-  const Platform p(preset_params("prototype"));
+  const Platform p(preset("prototype"));
   std::vector<AircraftSample> s(3001);
   for (int k = 0; k < 3001; ++k) s[k].force = Vec3(0.0, 0.0, g + (k > 300 ? 6.0 : 0.0));
   WashoutParams w;
@@ -505,7 +506,7 @@ TEST(Pipeline, ARunThePlatformCannotFollowEndsWithItsStatusAndAxis) {
 }
 
 TEST(Pipeline, AMeasuredPlatformIsScoredAsTheSimulatedOne) {
-  const Platform p(preset_params("full_scale"));
+  const Platform p(preset("full_scale"));
   const std::vector<AircraftSample> s = manoeuvre(1500, 1e-3);
   CueingPipeline sim(p, default_ctc(p), WashoutParams(), pipeline_settings(true));
   const std::vector<CueingSample> expected = stream(sim, s);
@@ -527,7 +528,7 @@ TEST(Pipeline, AMeasuredPlatformIsScoredAsTheSimulatedOne) {
 }
 
 TEST(CueingBatch, LanesEqualTheScalarLoopAndOnePipeline) {
-  const Platform p(preset_params("prototype"));
+  const Platform p(preset("prototype"));
   const std::vector<AircraftSample> a = manoeuvre(1200, 1e-3), b = manoeuvre(700, 1e-3);
   std::vector<double> fa, wa, fb, wb;
   for (const AircraftSample& x : a)
