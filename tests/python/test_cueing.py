@@ -63,6 +63,7 @@ def test_vestibular_constants_are_the_literature_values():
     # The published numbers (vestibular.hpp's sources), typed here from the sources, not the code.
     assert pc.OTOLITH == {"K": 0.4, "tau_a": 13.2, "tau_L": 5.33, "tau_S": 0.66}
     assert pc.CANAL == {"T_L": (6.1, 5.3, 10.2), "T_S": 0.1, "T_a": 30.0}
+    # Benson, Spencer and Stott 1986 (translation); Benson, Hutt and Brown 1989 (rotation).
     np.testing.assert_allclose(
         pc.THRESHOLDS, [0.063, 0.057, 0.154, *np.radians([2.04, 2.07, 1.5])], rtol=1e-15
     )

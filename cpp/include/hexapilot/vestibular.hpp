@@ -11,10 +11,11 @@
 //   semicircular canals, perceived over actual angular velocity, per axis (roll, pitch, yaw):
 //     H_scc(s) = T_L T_a s^2 / ((1 + T_L s)(1 + T_S s)(1 + T_a s))
 //     zero static gain, a pass band of gain about 1 between 1/T_L and 1/T_S [rad/s].
-// Sources of the numbers: Young and Meiry's otolith model (Young and Meiry 1968, "A revised dynamic
-// otolith model", Aerospace Medicine 39:606); the canal time constants as in open code that
-// carries them (ZiGaMi/StewardPlatformEvaluation, human_perception.py, from Murgovski's Chalmers
-// thesis; docs/cueing.md); the thresholds below with their own sources.
+// Sources of the numbers: the otolith and canal constants are those used in motion-cueing work,
+// the form of H_oto credited to Young and Meiry; the same values, every one of them, are in open
+// code (ZiGaMi/StewardPlatformEvaluation, human_perception.py), which takes them from Murgovski's
+// Chalmers thesis "Vehicle modelling and washout filter tuning for the Chalmers Vehicle
+// Simulator" (docs/cueing.md, "Vestibular models"). The thresholds are measured means (below).
 //
 // State-space realisations: each model is the cascade of first-order sections that
 // hexapilot.cueing.perception simulates (its states are the sections' low-pass states), so
@@ -50,14 +51,14 @@ constexpr CanalConstants kCanal{{6.1, 5.3, 10.2}, 0.1, 30.0};
 constexpr int kChannels = 6;
 constexpr std::array<const char*, kChannels> kChannelNames = {"x", "y", "z", "roll", "pitch", "yaw"};
 
-// Perception thresholds per channel (specific force x, y, z [m/s^2], then roll, pitch, yaw
-// [rad/s]): the mean thresholds for detecting the direction of a whole-body motion with a
-// cosine-bell velocity profile, measured in the dark. Translation: 0.063, 0.057, 0.154 m/s^2 along
-// the body's x, y, z (3 s stimuli, 67 % correct; Benson, Spencer and Stott 1986, Aviat. Space
-// Environ. Med. 57(11):1088-1096). Rotation: 2.04, 2.07, 1.5 deg/s about x, y, z (3.3 s stimuli,
-// 75 % correct; Benson, Hutt and Brown 1989, Aviat. Space Environ. Med. 60(3):205-213).
-// Thresholds rise with the stimulus' duration (about 6 dB a decade for yaw, same paper): these are
-// for short cues. They apply to the perceived series (after K for the otoliths).
+// Perception thresholds per channel [m/s^2, rad/s]: the mean thresholds for detecting the
+// direction of a whole-body motion with a cosine-bell velocity profile, measured in the dark.
+// Translation: 0.063, 0.057, 0.154 m/s^2 along the body's x, y, z (3 s stimuli, 67 % correct;
+// Benson, Spencer and Stott 1986, Aviat. Space Environ. Med. 57(11):1088-1096). Rotation: 2.04,
+// 2.07, 1.5 deg/s about x, y, z (3.3 s stimuli, 75 % correct; Benson, Hutt and Brown 1989, Aviat.
+// Space Environ. Med. 60(3):205-213). Thresholds rise with the stimulus' duration: these are for
+// short cues (docs/cueing.md, "Thresholds"). They apply to the perceived series (after K for the
+// otoliths).
 constexpr std::array<double, kChannels> kThresholds = {0.063,       0.057,       0.154,
                                                        2.04 * kDeg, 2.07 * kDeg, 1.5 * kDeg};
 

@@ -1,7 +1,10 @@
 """What the pilot's vestibular system perceives: otolith and semicircular-canal models, thresholds.
 
-Transfer functions, s the Laplace variable; the constants live in the C++ core
-(cpp/include/hexapilot/vestibular.hpp, with their sources) and are read here from ``_core``:
+Transfer functions, s the Laplace variable, with the constants used in motion-cueing work (the
+same values, attributed to Murgovski's Chalmers thesis "Vehicle modelling and washout filter
+tuning for the Chalmers Vehicle Simulator", are in the open code ZiGaMi/StewardPlatformEvaluation,
+human_perception.py; docs/cueing.md lists the sources). They live in the C++ core
+(cpp/include/hexapilot/vestibular.hpp) and are read here from ``_core``:
 
 - Otoliths, perceived over actual specific force, every axis:
   H_oto(s) = K (1 + tau_a s) / ((1 + tau_L s)(1 + tau_S s)) (Young and Meiry). Static gain K;
@@ -29,8 +32,14 @@ OTOLITH = dict(_core.OTOLITH)
 CANAL = dict(_core.CANAL)
 #: Channels of a perceived series: specific force x, y, z, then rates roll, pitch, yaw.
 CHANNELS = tuple(_core.CHANNELS)
-#: Perception thresholds per channel (specific force x, y, z [m/s^2], then rates [rad/s]), as
-#: tabulated in the motion-cueing literature (vestibular.hpp has the values and their sources).
+#: Perception thresholds per channel (x, y, z [m/s^2], roll, pitch, yaw [rad/s]): the mean
+#: thresholds for detecting the direction of a whole-body motion with a cosine-bell velocity
+#: profile, measured in the dark. Translation: 0.063, 0.057, 0.154 m/s^2 along the body's x, y, z
+#: (3 s stimuli, 67 % correct; Benson, Spencer and Stott 1986, Aviat. Space Environ. Med.
+#: 57(11):1088-1096). Rotation: 2.04, 2.07, 1.5 deg/s about x, y, z (3.3 s stimuli, 75 % correct;
+#: Benson, Hutt and Brown 1989, Aviat. Space Environ. Med. 60(3):205-213). Thresholds rise with
+#: the stimulus' duration (about 6 dB a decade for yaw, same paper): these are for short cues.
+#: The values are vestibular.hpp's ``kThresholds``.
 THRESHOLDS = np.array(_core.THRESHOLDS, dtype=float)
 
 

@@ -17,7 +17,8 @@ from __future__ import annotations
 import numpy as np
 
 from hexapilot import _core
-from hexapilot.cueing.chain import default_controller, default_washout
+from hexapilot.cueing import chain
+from hexapilot.cueing.chain import _of_type, check_step, default_controller, default_washout
 from hexapilot.cueing.head import DEFAULT_HEAD
 from hexapilot.cueing.metrics import CueingMetrics
 from hexapilot.simulation import LOOP_DEFAULTS
@@ -32,9 +33,10 @@ class Pipeline:
     Parameters
     ----------
     platform : Platform, optional
-        The plant (and the default controller's model); default ``Platform()``.
+        The plant (and the default controller's model); default ``Platform()`` (the prototype
+        preset). The pipeline runs on a copy.
     washout : ClassicalWashout, optional
-        Default :func:`hexapilot.cueing.default_washout` of the platform.
+        Default :func:`hexapilot.cueing.default_washout` of the platform; a copy is used.
     controller : CTC or NCT, optional
         Default :func:`hexapilot.cueing.default_controller`.
     dt : float
@@ -77,12 +79,22 @@ class Pipeline:
     ) -> None:
         if source not in SOURCES:
             raise ValueError(f"source must be one of {SOURCES}, got {source!r}")
-        if not (np.isfinite(dt) and dt > 0.0):
-            raise ValueError(f"dt must be > 0 s, got {dt}")
-        self.platform = _core.Platform() if platform is None else platform
-        self.washout = default_washout(self.platform) if washout is None else washout
-        self.controller = default_controller(self.platform) if controller is None else controller
-        self.dt = float(dt)
+        self.dt = check_step(dt)
+        # Copies, as cue() takes: the core copies them again when it is made, and no run reads
+        # the caller's objects, which another thread may change meanwhile.
+        self.platform = (
+            _core.Platform() if platform is None else _of_type(platform, _core.Platform).copy()
+        )
+        self.washout = (
+            default_washout(self.platform)
+            if washout is None
+            else _of_type(washout, _core.ClassicalWashout, "washout").copy()
+        )
+        self.controller = (
+            default_controller(self.platform)
+            if controller is None
+            else _of_type(controller, _core.Controller, "controller")
+        )
         self.head = np.array(DEFAULT_HEAD if head is None else head, dtype=float)
         self.source = source
         self._core = _core.CueingPipeline(
@@ -215,7 +227,20 @@ class Pipeline:
             Every series of :class:`hexapilot.cueing.CueingResult` (one row per sample output),
             ``status``, ``failure_time``, ``failed_axis`` (an index of ``POSE_AXES`` or None),
             ``message`` and ``metrics`` (a dict).
+
+        Raises
+        ------
+        ValueError
+            More than :data:`hexapilot.cueing.chain.MAX_CHAIN_SAMPLES` rows (the series of the
+            run would not fit the memory bound of :func:`hexapilot.cueing.cue`), refused before
+            anything is computed.
         """
+        shape = np.shape(specific_force)
+        if len(shape) >= 1 and shape[0] > chain.MAX_CHAIN_SAMPLES:
+            raise ValueError(
+                f"{shape[0]:,} samples: at most {chain.MAX_CHAIN_SAMPLES:,} in one run (2 GiB "
+                f"through the cueing chain); push them one at a time or split the motion"
+            )
         return self._core.run(specific_force, angular_velocity)
 
     @property
