@@ -1,7 +1,7 @@
 """What the viewer costs and how fast a page draws: `hexapilot view --live`'s CPU with 0 and 3
 browsers connected, the live charts' redraw rate and the 3-D view's frame rate measured in the
-page (headless Chromium on SwiftShader, loopback), and, once `hexapilot serve` exists, the
-motion computer's tick p99 with three viewers against none in the same run.
+page (headless Chromium on SwiftShader, loopback), and the motion computer's tick p99 with
+three telemetry viewers against none in the same run.
 
     python bench/bench_viewer.py [--seconds 20]          # against the stand-in telemetry
     python bench/bench_viewer.py --serve [--seconds 60]  # tick p99, 0 then 3 viewers
@@ -14,19 +14,20 @@ pages, the viewer's and the browsers' CPU and each page's chart rate. Figures ar
 the load average and the number of cores (a software renderer's rate is the CPU the load leaves
 it); nothing is written.
 
-The second form needs `hexapilot serve` (the motion computer, not there yet): it runs one
-session with its telemetry on loopback, ``--seconds`` with no viewer then ``--seconds`` with
-three (viewer processes, each with a browser page), and reads the loop's tick times from the
-session's recording (session.json's tick_us, per phase from the recorded tick timing). Until
-serve exists it says so and exits 2.
+The second form runs sessions of the motion computer (the F-16 doublet of ``--seconds`` sent by
+a hexapilot host on loopback, the loop in its C++ thread), alternating no viewer and three
+telemetry subscribers at 30 Hz (the viewers' own decoder; their browsers' load is the first
+form's), three of each, and prints each session's tick p99 (session.json's tick_us) and the
+medians' ratio.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
-import shutil
+import statistics
 import subprocess
 import sys
 import time
@@ -189,20 +190,60 @@ def viewer_cpu(seconds: float) -> None:
         print(f"  three pages, page {i + 1}: charts {lo:.1f} to {hi:.1f} /s, 3-D view {fr:.1f} /s")
 
 
-def serve_p99(seconds: float) -> int:
-    if (
-        shutil.which("hexapilot") is None
-        or subprocess.run(["hexapilot", "serve", "--help"], capture_output=True).returncode != 0
-    ):
-        print(
-            "hexapilot serve does not exist yet (the motion computer): this measurement "
-            "runs once it does; see docs/online.md"
-        )
-        return 2
-    raise SystemExit(
-        "hexapilot serve exists: wire its telemetry option and session.json's per-phase tick "
-        "times here (docs/online.md, 'For the sender')"
+def _session_p99(motion, viewers: int) -> dict:
+    """One session of the motion computer fed ``motion`` by a hexapilot host on loopback, with
+    ``viewers`` telemetry subscribers at 30 Hz: its tick statistics from session.json's."""
+    from hexapilot import _core
+    from hexapilot.online import telemetry as tm
+    from hexapilot.online.computer import make_computer
+    from hexapilot.online.host import send_motion
+    from hexapilot.online.telemetry_server import TelemetryServer
+
+    platform = _core.Platform()
+    mc = make_computer(platform, "127.0.0.1:0", format="hexapilot")
+    mc.start()
+    subs = []
+    try:
+        with TelemetryServer(mc, platform) as srv:
+            subs = [tm.TelemetrySubscriber(("127.0.0.1", srv.port)).start() for _ in range(viewers)]
+            send_motion(motion, f"127.0.0.1:{mc.port}", "hexapilot", rate=100.0)
+            s = json.loads(mc.summary())
+            received = [sub.received for sub in subs]
+    finally:
+        for sub in subs:
+            sub.close()
+        mc.stop()
+    return {
+        "p99": s["tick_us"]["p99"],
+        "max": s["tick_us"]["max"],
+        "misses": s["deadline_misses"],
+        "ticks": s["ticks"],
+        "frames": received,
+    }
+
+
+def serve_p99(seconds: float, repeats: int = 3) -> int:
+    """The loop's tick p99 with three telemetry viewers against none, alternating sessions of
+    ``seconds`` each, ``repeats`` of each; prints every session and the medians' ratio."""
+    from hexapilot.cueing.flight import fly
+
+    motion = fly("f16", "doublet", duration=seconds, rate=60.0)
+    print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the start")
+    runs: dict[int, list[dict]] = {0: [], 3: []}
+    for _ in range(repeats):
+        for viewers in (0, 3):
+            r = _session_p99(motion, viewers)
+            runs[viewers].append(r)
+            print(
+                f"  {viewers} viewers: tick p99 {r['p99']:.1f} us, max {r['max']:.1f} us, "
+                f"{r['misses']} misses in {r['ticks']} ticks, frames per viewer {r['frames']}"
+            )
+    med = {v: statistics.median(r["p99"] for r in rs) for v, rs in runs.items()}
+    print(
+        f"median tick p99: none {med[0]:.1f} us, three viewers {med[3]:.1f} us "
+        f"(x{med[3] / med[0]:.2f}); load average {os.getloadavg()[0]:.1f} at the end"
     )
+    return 0
 
 
 def main() -> int:

@@ -313,8 +313,13 @@ motion_settings_defaults()'s keys.)doc")
           "summary", [](const Server& s) { return s.computer->summary_json(); },
           "session.json's content, now.")
       .def(
-          "latest", [](const Server& s) { return command_dict(s.computer->latest_command()); },
-          "The newest command the recorder has drained (a dict, decode_command's fields).");
+          "latest",
+          [](const Server& s) -> py::object {
+            if (!s.computer->has_command()) return py::none();
+            return command_dict(s.computer->latest_command());
+          },
+          "The newest command the recorder has drained (a dict, decode_command's fields), None before "
+          "the first.");
 
   py::class_<Replay>(m, "MotionReplay", R"doc(
 The motion computer's tick stepped by hand (no clock, no socket), for replaying a recorded session:

@@ -191,6 +191,7 @@ void SessionRecorder::drain(bool final) {
   CommandRecord c;
   while (commands_.pop(c)) {
     latest_ = c;
+    has_latest_ = true;
     if (f_commands_) {
       encode_command(c, bytes);
       std::fwrite(bytes, 1, sizeof bytes, f_commands_);
@@ -296,6 +297,11 @@ uint64_t SessionRecorder::dropped_records() const {
 CommandRecord SessionRecorder::latest_command() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return latest_;
+}
+
+bool SessionRecorder::has_command() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return has_latest_;
 }
 
 std::string SessionRecorder::summary_json() const {

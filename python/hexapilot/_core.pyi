@@ -893,9 +893,9 @@ class MotionComputer:
     """
     def __init__(self, platform: Platform, controller: Controller, washout: ClassicalWashout, listen: str, *, send: str = '', out: str = '', duration: typing.SupportsFloat | typing.SupportsIndex = 0.0, realtime: bool = True, priority: typing.SupportsInt | typing.SupportsIndex = 80, head: typing.Any = None, actuator: typing.Any = None, settings_json: str = '', platform_name: str = '', **kwargs) -> None:
         ...
-    def latest(self) -> dict:
+    def latest(self) -> typing.Any:
         """
-        The newest command the recorder has drained (a dict, decode_command's fields).
+        The newest command the recorder has drained (a dict, decode_command's fields), None before the first.
         """
     def request(self, command: str) -> None:
         """

@@ -62,6 +62,8 @@ class MotionComputer : private EventSink {
   double rate_hz() const { return settings_.motion.rate_hz; }
   std::string summary_json() const { return recorder_->summary_json(); }
   CommandRecord latest_command() const { return recorder_->latest_command(); }
+  // Whether the recorder has drained a command yet (latest_command() is a default record before).
+  bool has_command() const { return recorder_->has_command(); }
   const MotionCounters& counters() const { return counters_; }
   const ComputerSettings& settings() const { return settings_; }
   // The host watchdog's age of the newest sample at the last tick [s] (inf before any).

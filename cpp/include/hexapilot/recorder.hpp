@@ -171,8 +171,11 @@ class SessionRecorder {
 
   // The summary as JSON, as session.json holds it (any thread; consistent at the last drain).
   std::string summary_json() const;
-  // The newest command drained (for telemetry and the Python side).
+  // The newest command drained (for telemetry and the Python side); a default record until
+  // has_command().
   CommandRecord latest_command() const;
+  // Whether a command has been drained yet.
+  bool has_command() const;
   uint64_t dropped_records() const;
   // A telemetry callback run by the writer thread at most every `interval` seconds with the
   // newest command (outside the loop thread; the viewer's stream).
@@ -203,6 +206,7 @@ class SessionRecorder {
   uint64_t ticks_seen_ = 0, misses_seen_ = 0;
   int max_streak_ = 0, streak_ = 0;
   CommandRecord latest_;
+  bool has_latest_ = false;
   struct StateAt {
     double time;
     MotionState state;

@@ -13,6 +13,8 @@ from hexapilot import io as hio
 from hexapilot.cli.options import CliError, add_platform_option, eprint, platform_from_arg
 from hexapilot.online.computer import DEFAULT_SETTINGS, FORMATS, make_computer, run_session
 from hexapilot.online.host import parse_address
+from hexapilot.online.telemetry import DEFAULT_RATE_HZ, MAX_RATE_HZ
+from hexapilot.online.telemetry_server import TelemetryServer
 
 
 def register(sub) -> None:
@@ -110,6 +112,20 @@ def register(sub) -> None:
     p.add_argument(
         "--no-realtime", action="store_true", help="do not ask for SCHED_FIFO and mlockall"
     )
+    p.add_argument(
+        "--telemetry",
+        metavar="HOST:PORT",
+        default="",
+        help="serve the viewers' telemetry there (hexapilot view --live HOST:PORT; default none)",
+    )
+    p.add_argument(
+        "--telemetry-rate",
+        type=float,
+        default=DEFAULT_RATE_HZ,
+        metavar="HZ",
+        help=f"the most telemetry frames a viewer gets per second (default {DEFAULT_RATE_HZ:g}, "
+        f"at most {MAX_RATE_HZ:g})",
+    )
     p.add_argument("--quiet", action="store_true", help="no status line")
     p.set_defaults(func=cmd_serve)
 
@@ -125,6 +141,24 @@ def _settings(args) -> dict:
     if args.format == "fgnetfdm" or args.engage_after != DEFAULT_SETTINGS["engage_after"]:
         s["engage_after"] = 0 if args.no_auto_engage else args.engage_after
     return s
+
+
+def _telemetry(args, computer, platform) -> TelemetryServer | None:
+    """The viewers' telemetry end on ``--telemetry``, started (None without the option)."""
+    if not args.telemetry:
+        return None
+    try:
+        server = TelemetryServer(
+            computer,
+            platform,
+            args.telemetry,
+            rate=args.telemetry_rate,
+            mode=args.mode,
+            watchdog_time=args.watchdog,
+        )
+    except ValueError as exc:  # a port in use
+        raise CliError(str(exc)) from None
+    return server.start()
 
 
 def _actuator(args) -> dict | None:
@@ -162,6 +196,15 @@ def cmd_serve(args) -> int:
                 raise CliError(str(exc)) from None
     if args.duration is not None and not args.duration > 0:
         raise CliError(f"--duration must be > 0 s, got {args.duration}")
+    if args.telemetry:
+        try:
+            parse_address(args.telemetry, "--telemetry")
+        except ValueError as exc:
+            raise CliError(str(exc)) from None
+    if not 0.0 < args.telemetry_rate <= MAX_RATE_HZ:
+        raise CliError(
+            f"--telemetry-rate must be in (0, {MAX_RATE_HZ:g}] Hz, got {args.telemetry_rate:g}"
+        )
     platform = platform_from_arg(args.platform)
     platform_name = args.platform or "prototype"
     settings, actuator = _settings(args), _actuator(args)
@@ -185,11 +228,17 @@ def cmd_serve(args) -> int:
         if not args.quiet:
             eprint(
                 f"hexapilot serve: listening on {args.listen} ({args.format}, {args.mode}); "
-                "Ctrl-C parks and exits"
+                + (f"telemetry on {args.telemetry}; " if args.telemetry else "")
+                + "Ctrl-C parks and exits"
             )
-        result = run_session(
-            computer, args.duration, None if args.quiet else _status_line(computer)
-        )
+        telemetry = _telemetry(args, computer, platform)
+        try:
+            result = run_session(
+                computer, args.duration, None if args.quiet else _status_line(computer)
+            )
+        finally:
+            if telemetry is not None:
+                telemetry.close()
         if not args.quiet:
             sys.stderr.write("\n")
         s = result.summary
