@@ -16,6 +16,7 @@ from hexapilot._core import ClassicalWashout
 from hexapilot.cli.options import add_platform_option, platform_from_arg
 from hexapilot.cueing.chain import (
     ANGLE_PARAMETERS,
+    SERIES,
     check_head,
     check_run,
     cue,
@@ -269,31 +270,7 @@ def cmd_cue(args) -> int:
             },
             meta,
         )
-        series = {
-            k: getattr(r, k)
-            for k in [
-                "t",
-                "u",
-                "u_dot",
-                "u_ddot",
-                "u_d",
-                "u_d_dot",
-                "u_d_ddot",
-                "tau",
-                "aircraft_force",
-                "aircraft_rate",
-                "platform_force",
-                "platform_rate",
-                "perceived_aircraft_force",
-                "perceived_aircraft_rate",
-                "perceived_platform_force",
-                "perceived_platform_rate",
-                "tilt",
-                "tilt_rate",
-                "tilt_target",
-                "ranges",
-            ]
-        }
+        series = {k: getattr(r, k) for k in (*SERIES, "ranges")}
         hio.write_npz(run.path("series.npz"), series, meta)
         figures = []
         if not args.no_plots and r.t.size > 1:

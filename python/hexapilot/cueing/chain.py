@@ -223,7 +223,7 @@ def check_ranges(ranges) -> np.ndarray:
 
 
 #: The series of a :class:`CueingResult`, as the core's run returns them.
-_SERIES = (
+SERIES = (
     "t",
     "u",
     "u_dot",
@@ -401,7 +401,7 @@ def cue(
         status=d["status"],
         failed_axis=failed_axis,
         message=d["message"],
-        **{k: d[k] for k in _SERIES},
+        **{k: d[k] for k in SERIES},
         ranges=pipeline.ranges,
         metrics=CueingMetrics.from_core(d["metrics"]),
         settings=settings,
