@@ -163,10 +163,10 @@ py::dict default_settings() {
   return d;
 }
 
-// What a Python MotionComputer owns: the platform, the pipeline's stages, the adapter, the computer.
+// What a Python MotionComputer owns: the platform, the pipeline's stages (its washout among them),
+// the adapter, the computer.
 struct Server {
   Platform platform;
-  std::unique_ptr<ClassicalWashout> washout;
   std::unique_ptr<MotionPipeline> pipeline;
   std::unique_ptr<SimulatedAdapter> adapter;
   std::unique_ptr<MotionComputer> computer;
@@ -175,22 +175,59 @@ struct Server {
 // The same, stepped by hand (a replay): no clock, no socket.
 struct Replay {
   Platform platform;
-  std::unique_ptr<ClassicalWashout> washout;
   std::unique_ptr<MotionPipeline> pipeline;
   std::unique_ptr<SimulatedAdapter> adapter;
   MotionCounters counters;
   std::unique_ptr<MotionCore> core;
 };
 
+// Any washout of the pipeline, at the loop's dt: a ClassicalWashout (its parameters).
+std::unique_ptr<Washout> washout_of(const py::object& w, const Platform& platform, double dt) {
+  const Params& p = platform.params();
+  if (py::isinstance<WashoutParams>(w))
+    return std::make_unique<ClassicalWashout>(w.cast<const WashoutParams&>(), p.home_pose, p.gravity, dt);
+  throw py::type_error("washout must be a ClassicalWashout, got " +
+                       std::string(py::str(py::type::handle_of(w).attr("__name__"))));
+}
+
+// The test double of washout failures (motion_pipeline.hpp's FailingWashout) around `inner`, from
+// a dict: kind ("failed" or "nonfinite"), at (the first failing step after a reset, >= 1), count
+// (failing steps, default 1), every_reset (default False: only after the first reset).
+std::unique_ptr<Washout> with_fault(std::unique_ptr<Washout> inner, const py::object& fault) {
+  if (fault.is_none()) return inner;
+  FailingWashout::Kind kind = FailingWashout::Kind::failed;
+  int at = -1, count = 1;
+  bool every = false;
+  for (auto item : fault.cast<py::dict>()) {
+    const std::string k = py::str(item.first);
+    if (k == "kind") {
+      const std::string v = py::str(item.second);
+      if (v != "failed" && v != "nonfinite")
+        throw py::value_error("washout_fault.kind must be 'failed' or 'nonfinite', got '" + v + "'");
+      kind = v == "failed" ? FailingWashout::Kind::failed : FailingWashout::Kind::nonfinite;
+    } else if (k == "at") {
+      at = item.second.cast<int>();
+    } else if (k == "count") {
+      count = item.second.cast<int>();
+    } else if (k == "every_reset") {
+      every = item.second.cast<bool>();
+    } else {
+      throw py::type_error("unknown washout_fault setting '" + k + "' (kind, at, count, every_reset)");
+    }
+  }
+  if (at < 1) throw py::value_error("washout_fault.at must be a step >= 1");
+  if (count < 1) throw py::value_error("washout_fault.count must be >= 1");
+  return std::make_unique<FailingWashout>(*inner, kind, at, count, every);
+}
+
 // The washout and the pipeline's stages (always: the head motion and perception run on any
 // plant), and the simulated drive when `actuator` (a dict) is given.
 template <class T>
-void build_stages(T& t, const Controller& controller, const WashoutParams& washout,
+void build_stages(T& t, const Controller& controller, const py::object& washout, const py::object& fault,
                   const py::object& actuator, double rate, const Vec3& head) {
   const double dt = 1.0 / rate;
-  const Params& p = t.platform.params();
-  t.washout = std::make_unique<ClassicalWashout>(washout, p.home_pose, p.gravity, dt);
-  t.pipeline = std::make_unique<MotionPipeline>(t.platform, controller, *t.washout, dt, head);
+  t.pipeline = std::make_unique<MotionPipeline>(
+      t.platform, controller, with_fault(washout_of(washout, t.platform, dt), fault), dt, head);
   if (actuator.is_none()) return;
   SimulatedAdapterSettings s;
   for (auto item : actuator.cast<py::dict>()) {
@@ -258,15 +295,18 @@ void init_online(py::module_& m) {
   py::class_<Server>(m, "MotionComputer", R"doc(
 The motion computer's loop thread (C++): MotionComputer(platform, controller, washout, listen, *,
 send="", out="", duration=0, realtime=True, priority=80, head=(0, 0, 0.25), actuator=None,
-settings_json="", platform_name="", **settings). ``actuator`` (a dict: delay [s], bandwidth [Hz],
-fail_after) runs the simulated drive instead of the simulated mechanism. ``settings`` are
+washout_fault=None, settings_json="", platform_name="", **settings). ``washout``: a ClassicalWashout.
+``actuator`` (a dict: delay [s], bandwidth [Hz], fail_after) runs the simulated drive instead of the
+simulated mechanism. ``washout_fault`` (a dict: kind "failed" or "nonfinite", at, count, every_reset)
+makes the washout fail on cue (a test double: docs/online.md, "Washout failures"). ``settings`` are
 motion_settings_defaults()'s keys.)doc")
-      .def(py::init([](const Platform& platform, const Controller& controller, const WashoutParams& washout,
+      .def(py::init([](const Platform& platform, const Controller& controller, const py::object& washout,
                        const std::string& listen, const std::string& send, const std::string& out,
                        double duration, bool realtime, int priority, const py::object& head,
-                       const py::object& actuator, const std::string& settings_json,
-                       const std::string& platform_name, const py::kwargs& kw) {
-             auto s = std::make_unique<Server>(Server{platform, nullptr, nullptr, nullptr, nullptr});
+                       const py::object& actuator, const py::object& washout_fault,
+                       const std::string& settings_json, const std::string& platform_name,
+                       const py::kwargs& kw) {
+             auto s = std::make_unique<Server>(Server{platform, nullptr, nullptr, nullptr});
              ComputerSettings cs;
              cs.motion = motion_settings(kw);
              cs.listen = listen;
@@ -278,7 +318,7 @@ motion_settings_defaults()'s keys.)doc")
              cs.settings_json = settings_json;
              cs.platform = platform_name;
              const Vec3 h = head.is_none() ? default_head() : as_vector<3>(head, "head");
-             build_stages(*s, controller, washout, actuator, cs.motion.rate_hz, h);
+             build_stages(*s, controller, washout, washout_fault, actuator, cs.motion.rate_hz, h);
              TickPipeline* pipe = s->pipeline.get();
              s->computer = std::make_unique<MotionComputer>(s->platform, pipe, s->adapter.get(), cs);
              return s;
@@ -286,7 +326,8 @@ motion_settings_defaults()'s keys.)doc")
            py::arg("platform"), py::arg("controller"), py::arg("washout"), py::arg("listen"), py::kw_only(),
            py::arg("send") = "", py::arg("out") = "", py::arg("duration") = 0.0, py::arg("realtime") = true,
            py::arg("priority") = 80, py::arg("head") = py::none(), py::arg("actuator") = py::none(),
-           py::arg("settings_json") = "", py::arg("platform_name") = "")
+           py::arg("washout_fault") = py::none(), py::arg("settings_json") = "",
+           py::arg("platform_name") = "")
       .def("start", [](Server& s) { s.computer->start(); })
       .def(
           "request", [](Server& s, const std::string& c) { s.computer->request(command_of(c)); },
@@ -323,21 +364,24 @@ motion_settings_defaults()'s keys.)doc")
 
   py::class_<Replay>(m, "MotionReplay", R"doc(
 The motion computer's tick stepped by hand (no clock, no socket), for replaying a recorded session:
-MotionReplay(platform, controller, washout, *, head=None, actuator=None, **settings) as MotionComputer;
+MotionReplay(platform, controller, washout, *, head=None, actuator=None, washout_fault=None, **settings)
+as MotionComputer;
 receive(data) per datagram of a tick, then tick(missed) -> the command packet (bytes).)doc")
-      .def(py::init([](const Platform& platform, const Controller& controller, const WashoutParams& washout,
-                       const py::object& head, const py::object& actuator, const py::kwargs& kw) {
+      .def(py::init([](const Platform& platform, const Controller& controller, const py::object& washout,
+                       const py::object& head, const py::object& actuator, const py::object& washout_fault,
+                       const py::kwargs& kw) {
              auto r = std::make_unique<Replay>();
              r->platform = platform;
              const MotionSettings ms = motion_settings(kw);
              const Vec3 h = head.is_none() ? default_head() : as_vector<3>(head, "head");
-             build_stages(*r, controller, washout, actuator, ms.rate_hz, h);
+             build_stages(*r, controller, washout, washout_fault, actuator, ms.rate_hz, h);
              r->core = std::make_unique<MotionCore>(r->platform, r->pipeline.get(), r->adapter.get(), ms,
                                                     r->counters);
              return r;
            }),
            py::arg("platform"), py::arg("controller"), py::arg("washout"), py::kw_only(),
-           py::arg("head") = py::none(), py::arg("actuator") = py::none())
+           py::arg("head") = py::none(), py::arg("actuator") = py::none(),
+           py::arg("washout_fault") = py::none())
       .def(
           "receive",
           [](Replay& r, const py::bytes& data) {

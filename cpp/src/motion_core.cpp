@@ -19,6 +19,26 @@ constexpr double kFkTolerance = 1e-10;  // [m]
 
 }  // namespace
 
+const char* cue_status_name(CueStatus s) {
+  switch (s) {
+    case CueStatus::ok:
+      return "ok";
+    case CueStatus::refused:
+      return "refused";
+    case CueStatus::failed:
+      return "failed";
+    case CueStatus::infeasible:
+      return "infeasible";
+    case CueStatus::nonfinite:
+      return "nonfinite";
+    case CueStatus::late:
+      return "late";
+    case CueStatus::count_:
+      break;
+  }
+  return "unknown";
+}
+
 const char* host_format_name(HostFormat f) { return f == HostFormat::fgnetfdm ? "fgnetfdm" : "hexapilot"; }
 const char* upsampling_name(Upsampling u) { return u == Upsampling::hold ? "hold" : "linear"; }
 
@@ -202,13 +222,31 @@ void MotionCore::reference(const SequencerOutput& so, Desired& ref, CommandRecor
           out.cue_force[i] = gz[i] + so.fade * (x[i] - gz[i]);
           out.cue_rate[i] = so.fade * x[3 + i];
         }
-        if (!pipeline_->cue(out.cue_force, out.cue_rate, ref)) ref = last_ref_;
+        const CueStatus cs = pipeline_->cue(out.cue_force, out.cue_rate, ref);
+        if (cs == CueStatus::refused) ref = last_ref_;
+        if (cs != CueStatus::ok && cs != CueStatus::refused) washout_failed(cs, ref);
       } else {
         dof_.step(neutral_ + so.fade * x, ref);
       }
       break;
     }
   }
+}
+
+// A washout failure: this tick continues the last good reference (its acceleration held over the
+// tick, as the washout's own samples are held), and the sequencer takes over at the next tick with
+// a profile from there to neutral within its bounds (engaged: then engaged again, the washout reset
+// in trim and the cues faded in; parking: straight on to the park pose). Counted and recorded.
+void MotionCore::washout_failed(CueStatus why, Desired& ref) {
+  const Desired& l = last_ref_;
+  ref.u = l.u + l.u_dot * dt_ + 0.5 * l.u_ddot * dt_ * dt_;
+  ref.u_dot = l.u_dot + l.u_ddot * dt_;
+  ref.u_ddot = l.u_ddot;
+  cueing_failed_ = true;
+  MotionCounters::bump(counters_.washout_failures);
+  MotionCounters::bump(counters_.washout_failed_by[static_cast<int>(why)]);
+  emit(EventKind::washout, static_cast<uint8_t>(why), 0,
+       static_cast<double>(counters_.washout_failures.load(std::memory_order_relaxed)));
 }
 
 PlantStatus MotionCore::plant(const Desired& ref, const Envelope& env, CommandRecord& out) {
@@ -290,6 +328,8 @@ void MotionCore::tick(bool missed, CommandRecord& out) {
   in.host_fresh = fresh;
   in.valid_run = valid_run_;
   in.fault = pending_fault_;
+  in.cueing_failed = cueing_failed_;
+  cueing_failed_ = false;
   want_engage_ = want_park_ = want_reset_ = false;
   const MotionState before = sequencer_.output().state;
   if (pending_fault_ != FaultCause::none && before != MotionState::fault)

@@ -1,5 +1,7 @@
 #include "hexapilot/motion_pipeline.hpp"
 
+#include <cmath>
+
 namespace hexapilot {
 
 LoopSettings motion_loop_settings(const Platform& plant, double dt) {
@@ -14,16 +16,18 @@ LoopSettings motion_loop_settings(const Platform& plant, double dt) {
 
 MotionPipeline::MotionPipeline(const Platform& plant, const Controller& controller, const Washout& washout,
                                double dt, const Vec3& head)
-    : plant_(plant),
-      dt_(dt),
-      neutral_force_(0.0, 0.0, plant.params().gravity),
-      washout_(washout.clone()),
+    : MotionPipeline(plant, controller, washout.clone(), dt, head) {}
+
+MotionPipeline::MotionPipeline(const Platform& plant, const Controller& controller,
+                               std::unique_ptr<Washout> washout, double dt, const Vec3& head)
+    : neutral_force_(0.0, 0.0, plant.params().gravity),
+      washout_(std::move(washout)),
       loop_(plant, controller, motion_loop_settings(plant, dt)),
-      head_(head, plant.params().gravity),
-      aircraft_(dt),
-      platform_(dt) {
-  aircraft_.reset(neutral_force_, Vec3::Zero());
-  platform_.reset(neutral_force_, Vec3::Zero());
+      perception_(head, plant.params().gravity, dt),
+      dt_(dt) {
+  // The perceptions run through every state of the computer, from the neutral cue.
+  perception_.reset_aircraft(neutral_force_, Vec3::Zero());
+  perception_.reset_platform(neutral_force_, Vec3::Zero());
   reset_cueing();
 }
 
@@ -33,11 +37,26 @@ void MotionPipeline::reset_cueing() {
   washout_->reset(trim);
 }
 
-bool MotionPipeline::cue(const Vec3& force, const Vec3& rate, Desired& reference) {
+CueStatus MotionPipeline::cue(const Vec3& force, const Vec3& rate, Desired& reference) {
   AircraftSample s;
   s.force = force;
   s.rate = rate;
-  return washout_->step(s, reference) == StageStatus::ok;
+  const StageStatus st = washout_->step(s, reference);
+  if (st == StageStatus::non_finite_input) return CueStatus::refused;
+  if (st != StageStatus::ok) return CueStatus::failed;
+  switch (washout_->failure()) {
+    case WashoutFailure::none:
+      break;
+    case WashoutFailure::failed:
+      return CueStatus::failed;
+    case WashoutFailure::infeasible:
+      return CueStatus::infeasible;
+    case WashoutFailure::late:
+      return CueStatus::late;
+  }
+  if (!(reference.u.allFinite() && reference.u_dot.allFinite() && reference.u_ddot.allFinite()))
+    return CueStatus::nonfinite;
+  return CueStatus::ok;
 }
 
 void MotionPipeline::reset_plant(const Vec6& u, const Vec6& u_dot) { loop_.reset(u, u_dot); }
@@ -67,10 +86,29 @@ PlantStatus MotionPipeline::follow(const Desired& reference, AchievedState& stat
 
 void MotionPipeline::observe(const AchievedState& state, const Vec3& aircraft_force,
                              const Vec3& aircraft_rate, CommandRecord& out) {
-  head_.evaluate(state.u, state.u_dot, state.u_ddot, out.platform_force, out.platform_rate);
-  aircraft_.step(aircraft_force, aircraft_rate, out.perceived_aircraft_force, out.perceived_aircraft_rate);
-  platform_.step(out.platform_force, out.platform_rate, out.perceived_platform_force,
-                 out.perceived_platform_rate);
+  perception_.step(state.u, state.u_dot, state.u_ddot, aircraft_force, aircraft_rate, out);
+}
+
+StageStatus FailingWashout::reset(const AircraftSample& first) {
+  steps_ = 0;
+  return inner_->reset(first);
+}
+
+StageStatus FailingWashout::step(const AircraftSample& next, Desired& out) {
+  const StageStatus st = inner_->step(next, out);
+  ++steps_;
+  const bool armed = every_ || failures_ < count_;  // once in all, unless after every reset
+  if (st != StageStatus::ok || !armed || steps_ < from_ || steps_ >= from_ + count_) return st;
+  ++failures_;
+  if (kind_ == Kind::failed) return StageStatus::finished;
+  out.u[0] = std::nan("");
+  return StageStatus::ok;
+}
+
+std::unique_ptr<Washout> FailingWashout::clone() const {
+  auto c = std::make_unique<FailingWashout>(*inner_, kind_, from_, count_, every_);
+  c->steps_ = steps_, c->failures_ = failures_;
+  return c;
 }
 
 }  // namespace hexapilot

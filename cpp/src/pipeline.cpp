@@ -81,9 +81,7 @@ struct CueingPipeline::Impl {
         washout(washout_.clone()),
         s(settings_),
         ranges(s.use_ranges ? s.ranges : workspace_ranges(plant_)),
-        head(s.head, plant_.params().gravity),
-        per_aircraft(s.loop.dt),
-        per_platform(s.loop.dt),
+        perception(s.head, plant_.params().gravity, s.loop.dt),
         score(plant_.params().home_pose, ranges, s.loop.dt) {
     validate_step_settings(s.loop);
     if (s.source == PlantSource::simulated) loop = std::make_unique<ClosedLoop>(plant, controller, s.loop);
@@ -94,8 +92,7 @@ struct CueingPipeline::Impl {
   std::unique_ptr<Washout> washout;
   const PipelineSettings s;
   const AxisRanges ranges;
-  const HeadMotion head;
-  vestibular::Perception per_aircraft, per_platform;
+  PerceptionStage perception;
   CueingScore score;
   std::unique_ptr<ClosedLoop> loop;  // simulated source
 
@@ -143,12 +140,7 @@ struct CueingPipeline::Impl {
     o.k = e.k, o.t = t;
     o.aircraft = e.aircraft, o.reference = e.reference, o.trace = e.trace;
     o.u = u, o.u_dot = u_dot, o.u_ddot = u_ddot, o.tau = tau;
-    head.evaluate(u, u_dot, u_ddot, o.platform_force, o.platform_rate);
-    if (samples == 0) per_platform.reset(o.platform_force, o.platform_rate);
-    per_aircraft.step(e.aircraft.force, e.aircraft.rate, o.perceived_aircraft_force,
-                      o.perceived_aircraft_rate);
-    per_platform.step(o.platform_force, o.platform_rate, o.perceived_platform_force,
-                      o.perceived_platform_rate);
+    perception.step(u, u_dot, u_ddot, e.aircraft.force, e.aircraft.rate, o, samples == 0);
     score.add(stack(o.perceived_aircraft_force, o.perceived_aircraft_rate),
               stack(o.perceived_platform_force, o.perceived_platform_rate), u, tau);
     ++samples;
@@ -273,7 +265,7 @@ PipelineStatus CueingPipeline::reset(const AircraftSample& first) {
     }
     p.loop->reset(u0, Vec6::Zero());
   }
-  p.per_aircraft.reset(first.force, first.rate);
+  p.perception.reset_aircraft(first.force, first.rate);
   p.score.reset();
   p.pending.clear(), p.out.clear();
   p.last_input = first;

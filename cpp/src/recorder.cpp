@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "hexapilot/envelope.hpp"
+#include "hexapilot/motion_core.hpp"
 #include "hexapilot/sequencer.hpp"
 
 namespace hexapilot {
@@ -276,6 +277,11 @@ void SessionRecorder::drain(bool final) {
       case EventKind::adapter:
         line += ", \"event\": \"adapter_error\"";
         break;
+      case EventKind::washout:
+        line += std::string(", \"event\": \"washout_failure\", \"reason\": ") +
+                quoted(cue_status_name(static_cast<CueStatus>(e.code))) +
+                ", \"failures\": " + number(e.value[0]);
+        break;
       case EventKind::request: {
         const char* names[] = {"none", "engage", "park", "reset"};
         line += std::string(", \"event\": \"request\", \"command\": \"") + names[e.code & 3] + "\"";
@@ -345,6 +351,11 @@ std::string SessionRecorder::summary_locked(bool complete) const {
   for (int l = 1; l < kEnvelopeLimits; ++l)
     s += std::string(l > 1 ? ", " : "") + quoted(envelope_limit_name(static_cast<EnvelopeLimit>(l))) + ": " +
          count(counters_.limited_by[l]);
+  s += "}},\n";
+  s += "  \"washout\": {\"failures\": " + count(counters_.washout_failures) + ", \"failed_by\": {";
+  for (int c = 2; c < kCueStatuses; ++c)
+    s += std::string(c > 2 ? ", " : "") + quoted(cue_status_name(static_cast<CueStatus>(c))) + ": " +
+         count(counters_.washout_failed_by[c]);
   s += "}},\n";
   s += "  \"states\": [";
   for (std::size_t i = 0; i < states_.size(); ++i) {

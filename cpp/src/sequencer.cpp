@@ -249,7 +249,11 @@ const SequencerOutput& Sequencer::step(const SequencerInput& in, const Desired& 
         }
         break;
       case MotionState::engaged:
-        if (in.park || !in.host_fresh) {
+        if (in.cueing_failed) {  // the washout's reference is gone: a profile from the last one
+          const bool park = in.park || !in.host_fresh;
+          plan_to(last, park ? park_ : neutral_);
+          enter(park ? MotionState::parking : MotionState::engaging, park ? Phase::lowering : Phase::none);
+        } else if (in.park || !in.host_fresh) {
           enter(MotionState::parking, Phase::fade_out);
           fade_start_ = fade_;
         } else if (phase_ == Phase::fade_in && fade_ >= 1.0) {
@@ -257,7 +261,7 @@ const SequencerOutput& Sequencer::step(const SequencerInput& in, const Desired& 
         }
         break;
       case MotionState::parking:
-        if (phase_ == Phase::fade_out && fade_ <= 0.0) {
+        if (phase_ == Phase::fade_out && (fade_ <= 0.0 || in.cueing_failed)) {
           plan_to(last, park_);
           phase_ = Phase::lowering;
           phase_tick_ = 0;

@@ -887,11 +887,13 @@ class MotionComputer:
     """
     The motion computer's loop thread (C++): MotionComputer(platform, controller, washout, listen, *,
     send="", out="", duration=0, realtime=True, priority=80, head=(0, 0, 0.25), actuator=None,
-    settings_json="", platform_name="", **settings). ``actuator`` (a dict: delay [s], bandwidth [Hz],
-    fail_after) runs the simulated drive instead of the simulated mechanism. ``settings`` are
+    washout_fault=None, settings_json="", platform_name="", **settings). ``washout``: a ClassicalWashout.
+    ``actuator`` (a dict: delay [s], bandwidth [Hz], fail_after) runs the simulated drive instead of the
+    simulated mechanism. ``washout_fault`` (a dict: kind "failed" or "nonfinite", at, count, every_reset)
+    makes the washout fail on cue (a test double: docs/online.md, "Washout failures"). ``settings`` are
     motion_settings_defaults()'s keys.
     """
-    def __init__(self, platform: Platform, controller: Controller, washout: ClassicalWashout, listen: str, *, send: str = '', out: str = '', duration: typing.SupportsFloat | typing.SupportsIndex = 0.0, realtime: bool = True, priority: typing.SupportsInt | typing.SupportsIndex = 80, head: typing.Any = None, actuator: typing.Any = None, settings_json: str = '', platform_name: str = '', **kwargs) -> None:
+    def __init__(self, platform: Platform, controller: Controller, washout: typing.Any, listen: str, *, send: str = '', out: str = '', duration: typing.SupportsFloat | typing.SupportsIndex = 0.0, realtime: bool = True, priority: typing.SupportsInt | typing.SupportsIndex = 80, head: typing.Any = None, actuator: typing.Any = None, washout_fault: typing.Any = None, settings_json: str = '', platform_name: str = '', **kwargs) -> None:
         ...
     def latest(self) -> typing.Any:
         """
@@ -934,10 +936,11 @@ class MotionComputer:
 class MotionReplay:
     """
     The motion computer's tick stepped by hand (no clock, no socket), for replaying a recorded session:
-    MotionReplay(platform, controller, washout, *, head=None, actuator=None, **settings) as MotionComputer;
+    MotionReplay(platform, controller, washout, *, head=None, actuator=None, washout_fault=None, **settings)
+    as MotionComputer;
     receive(data) per datagram of a tick, then tick(missed) -> the command packet (bytes).
     """
-    def __init__(self, platform: Platform, controller: Controller, washout: ClassicalWashout, *, head: typing.Any = None, actuator: typing.Any = None, **kwargs) -> None:
+    def __init__(self, platform: Platform, controller: Controller, washout: typing.Any, *, head: typing.Any = None, actuator: typing.Any = None, washout_fault: typing.Any = None, **kwargs) -> None:
         ...
     def receive(self, data: bytes) -> str:
         ...

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "hexapilot/motion_core.hpp"
+#include "hexapilot/motion_pipeline.hpp"
 #include "hexapilot/preset.hpp"
 
 namespace hexapilot::test {
@@ -23,11 +24,11 @@ class StandIn : public TickPipeline {
  public:
   explicit StandIn(const Platform& p) : home_(p.params().home_pose), g_(p.params().gravity) {}
   void reset_cueing() override { ++cueing_resets; }
-  bool cue(const Vec3& f, const Vec3& w, Desired& ref) override {
+  CueStatus cue(const Vec3& f, const Vec3& w, Desired& ref) override {
     ref = Desired{home_, Vec6::Zero(), Vec6::Zero()};
     for (int i = 0; i < 3; ++i) ref.u[i] += gain * (f[i] - (i == 2 ? g_ : 0.0));
     for (int i = 0; i < 3; ++i) ref.u[3 + i] += gain * w[i];
-    return true;
+    return CueStatus::ok;
   }
   void reset_plant(const Vec6& u, const Vec6&) override { reset_at = u; }
   PlantStatus follow(const Desired& ref, AchievedState& s) override {
@@ -456,6 +457,118 @@ TEST(MotionCore, AReplayOfTheSameDatagramsGivesTheSameCommandsBitForBit) {
   run(b);
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t k = 0; k < a.size(); ++k) ASSERT_EQ(a[k], b[k]) << k;
+}
+
+// A session of the real pipeline whose washout fails on cue (FailingWashout): the cueing of a
+// gentle, steady manoeuvre, the washout failing at its step `at` (or parking first at `park_at`).
+struct FailureRun {
+  std::vector<CommandRecord> c;
+  Collect events;
+  MotionCounters counters;
+  bool profiles_within_bounds = true;
+};
+void failure_run(FailureRun& r, FailingWashout::Kind kind, int at, long park_at = -1) {
+  const Platform p;
+  const Controller ctrl(p, Gains());
+  const double h = 1e-3;
+  const ClassicalWashout classical(WashoutParams(), p.params().home_pose, p.params().gravity, h);
+  MotionPipeline pipe(p, ctrl, FailingWashout(classical, kind, at), h);
+  MotionSettings s = fast_settings(HostFormat::hexapilot, HostMode::mda);
+  MotionCore core(p, &pipe, nullptr, s, r.counters, &r.events);
+  std::array<uint8_t, kHostPacketSize> pkt;
+  HostSample hs;
+  hs.mode = HostMode::mda;
+  CommandRecord c;
+  for (long k = 0; k < 9000; ++k) {
+    if (k % 10 == 0) {
+      const double t = k * h;
+      hs.command = k == 0 ? HostCommand::engage : k == park_at ? HostCommand::park : HostCommand::none;
+      hs.force = Vec3(0.8 * std::sin(1.3 * t), 0.4 * std::sin(0.7 * t), p.params().gravity);
+      hs.rate = Vec3(0.05 * std::sin(0.9 * t), 0.0, 0.03);
+      encode_host_packet(hs, pkt);
+      core.receive(pkt.data(), pkt.size());
+      ++hs.seq;
+    }
+    core.tick(false, c);
+    expect_inside_limits(p, c);
+    if (c.state == MotionState::engaging || c.state == MotionState::parking)
+      r.profiles_within_bounds &= core.sequencer().profile_within_bounds();
+    r.c.push_back(c);
+  }
+}
+
+// The first tick of a state after tick `from` (-1: none).
+long first_in(const std::vector<CommandRecord>& c, MotionState st, long from) {
+  for (long k = from; k < static_cast<long>(c.size()); ++k)
+    if (c[k].state == st) return k;
+  return -1;
+}
+
+TEST(MotionCore, AWashoutFailureHoldsTheLastReferenceThenReturnsToNeutralAndCuesAgain) {
+  for (auto kind : {FailingWashout::Kind::failed, FailingWashout::Kind::nonfinite}) {
+    FailureRun r;
+    failure_run(r, kind, 1500);  // 1.5 s after the cueing began
+    const Platform p;
+    const double dt = 1e-3;
+    const long engaged = first_in(r.c, MotionState::engaged, 0);
+    ASSERT_GT(engaged, 0);
+    const long fail = engaged + 1500 - 1;  // the washout's 1500th step since its reset
+    const long back = first_in(r.c, MotionState::engaging, engaged);
+    ASSERT_EQ(back, fail + 1);  // the tick after the failure: a profile to neutral
+    EXPECT_EQ(r.c[fail].state, MotionState::engaged);
+    // The failing tick continues the last good reference: the pose keeps its rate (a second
+    // difference of the commanded poses as small as the washout's own).
+    const Vec6 v0 = (r.c[fail - 1].pose_command - r.c[fail - 2].pose_command) / dt;
+    const Vec6 v1 = (r.c[fail].pose_command - r.c[fail - 1].pose_command) / dt;
+    EXPECT_LT((v1 - v0).cwiseAbs().maxCoeff(), 0.05 * dt * 1e3) << "a jump at the failure";
+    EXPECT_TRUE(r.c[fail].pose_command.allFinite());
+    // The profile ends at neutral at rest, within the sequencer's bounds, then cueing resumes.
+    const long again = first_in(r.c, MotionState::engaged, back);
+    ASSERT_GT(again, back);
+    EXPECT_LT((r.c[again - 1].pose_command - p.params().home_pose).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_TRUE(r.profiles_within_bounds);
+    const MotionSettings s = fast_settings(HostFormat::hexapilot, HostMode::mda);
+    for (long k = back + 1; k < again; ++k) {  // finite differences of the commands themselves
+      const Vec6 v = (r.c[k].pose_command - r.c[k - 1].pose_command) / dt;
+      for (int i = 0; i < 6; ++i)
+        EXPECT_LE(std::fabs(v[i]), 1.001 * (i < 3 ? s.sequencer.translation : s.sequencer.rotation).velocity)
+            << k;
+    }
+    EXPECT_EQ(r.c.back().state, MotionState::engaged);  // the washout reset cues again
+    EXPECT_GT((r.c.back().pose_command - p.params().home_pose).norm(), 1e-4);
+    // Counted and recorded.
+    const CueStatus why = kind == FailingWashout::Kind::failed ? CueStatus::failed : CueStatus::nonfinite;
+    EXPECT_EQ(r.counters.washout_failures.load(), 1u);
+    EXPECT_EQ(r.counters.washout_failed_by[static_cast<int>(why)].load(), 1u);
+    ASSERT_EQ(r.events.count(EventKind::washout), 1);
+    for (const auto& e : r.events.events)
+      if (e.kind == EventKind::washout) {
+        EXPECT_EQ(e.tick, static_cast<uint32_t>(fail));
+        EXPECT_EQ(e.code, static_cast<uint8_t>(why));
+      }
+  }
+}
+
+TEST(MotionCore, AWashoutFailureWhileTheCuesFadeOutParksAtOnce) {
+  const long park_at = 3000;
+  FailureRun clean;  // no failure (step 10^6): where the cueing began and the fade-out
+  failure_run(clean, FailingWashout::Kind::failed, 1000000, park_at);
+  const long engaged = first_in(clean.c, MotionState::engaged, 0);
+  const long parking = first_in(clean.c, MotionState::parking, engaged);
+  ASSERT_GT(engaged, 0);
+  ASSERT_GT(parking, engaged);
+  const long fail = parking + 40;  // inside the 100-tick fade-out
+  FailureRun r;
+  failure_run(r, FailingWashout::Kind::failed, static_cast<int>(fail - engaged + 1), park_at);
+  for (long k = 0; k < fail; ++k) ASSERT_EQ(r.c[k].pose_command, clean.c[k].pose_command) << k;
+  // Without the failure the cues fade out for 100 ticks, then the profile lowers: with it the
+  // profile starts at the next tick, straight to the park pose, and the computer settles.
+  EXPECT_EQ(r.c[fail + 1].state, MotionState::parking);
+  EXPECT_NE(r.c[fail + 1].pose_command, clean.c[fail + 1].pose_command);
+  EXPECT_TRUE(r.profiles_within_bounds);
+  EXPECT_EQ(r.c.back().state, MotionState::settled);
+  EXPECT_EQ(r.counters.washout_failures.load(), 1u);
+  EXPECT_LT(first_in(r.c, MotionState::settled, fail), first_in(clean.c, MotionState::settled, parking));
 }
 
 TEST(Upsampler, HoldAndLinearAgainstTheirDefinitions) {

@@ -88,12 +88,13 @@ TEST(MotionPipeline, ItsCueingEqualsTheWashoutRunOverTheSameSamples) {
   pipe.reset_cueing();
   Desired r;
   for (int k = 0; k < n; ++k) {
-    ASSERT_TRUE(
-        pipe.cue(Vec3(f[3 * k], f[3 * k + 1], f[3 * k + 2]), Vec3(w[3 * k], w[3 * k + 1], w[3 * k + 2]), r));
+    ASSERT_EQ(
+        pipe.cue(Vec3(f[3 * k], f[3 * k + 1], f[3 * k + 2]), Vec3(w[3 * k], w[3 * k + 1], w[3 * k + 2]), r),
+        CueStatus::ok);
     ASSERT_EQ(r.u, Vec6(wo.u.row(k).transpose())) << k;  // sample k's reference comes with sample k + 1
     ASSERT_EQ(r.u_ddot, Vec6(wo.u_ddot.row(k).transpose())) << k;
   }
-  EXPECT_FALSE(pipe.cue(Vec3(NAN, 0.0, 9.81), Vec3::Zero(), r));  // refused, not a command
+  EXPECT_EQ(pipe.cue(Vec3(NAN, 0.0, 9.81), Vec3::Zero(), r), CueStatus::refused);  // not a command
 }
 
 TEST(MotionPipeline, APlantStartedAwayFromHomeEqualsSimulateStartedThere) {

@@ -229,6 +229,57 @@ def test_a_hexapilot_host_engages_and_parks_by_command(session_dir):
     assert not lost or lost[0] > first_parking
 
 
+def test_a_washout_failure_falls_back_to_neutral_cues_again_and_is_recorded(session_dir):
+    """A washout that fails on cue (the test double through serve's own computer): the failing
+    tick continues the last reference, the next starts a profile to neutral (engaging), then
+    the cues come back; counted in session.json, an event in events.jsonl, and the replay of
+    the session gives its commands bit for bit."""
+    p = _core.Platform()
+    motion = fly("f16", "doublet", duration=3.0, rate=60.0)
+    fault = {"kind": "failed", "at": 300}  # 0.3 s into the cueing
+    mc = make_computer(
+        p,
+        "127.0.0.1:0",
+        format="hexapilot",
+        out=str(session_dir),
+        realtime=False,
+        washout_fault=fault,
+        **FAST,
+    )
+    mc.start()
+    try:
+        send_motion(motion, f"127.0.0.1:{mc.port}", "hexapilot", rate=100.0)
+        t = time.monotonic()
+        while mc.state != "settled" and time.monotonic() - t < 3.0:
+            time.sleep(0.01)
+    finally:
+        park_and_stop(mc)
+    s = read_session(session_dir)
+    runs = _state_runs(s)
+    i = runs.index("engaged")
+    assert runs[i : i + 3] == ["engaged", "engaging", "engaged"]
+    assert s.summary["washout"]["failures"] == 1
+    assert s.summary["washout"]["failed_by"]["failed"] == 1
+    assert s.summary["settings"]["washout_fault"] == fault
+    events = [e for e in s.events if e["event"] == "washout_failure"]
+    assert len(events) == 1 and events[0]["reason"] == "failed"
+    tick = int(events[0]["tick"])
+    engaged = int(np.flatnonzero(s.commands["state"] == 2)[0])
+    assert tick == engaged + fault["at"] - 1  # the washout's 300th step since its reset
+    assert s.commands["state"][tick + 1] == 1  # engaging from the next tick
+    # The failing tick's pose continues the last ones (no jump), and the profile ends at
+    # neutral before the cues come back.
+    u = s.commands["pose_command"]
+    v_before = (u[tick - 1] - u[tick - 2]) * s.rate_hz
+    v_at = (u[tick] - u[tick - 1]) * s.rate_hz
+    assert np.max(np.abs(v_at - v_before)) < 0.01
+    back = tick + 1 + int(np.flatnonzero(s.commands["state"][tick + 1 :] == 2)[0])
+    np.testing.assert_allclose(u[back - 1], p.home_pose, atol=1e-9)
+    _inside_the_envelope(p, [pk.decode_command(r.tobytes()) for r in s.commands])
+    again = replay_session(s)
+    assert again.tobytes() == s.commands.tobytes()
+
+
 _KILLED_SERVER = """
 import sys, time
 from hexapilot import _core

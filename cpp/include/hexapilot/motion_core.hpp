@@ -43,6 +43,22 @@ struct AchievedState {
 };
 enum class PlantStatus { ok = 0, diverged, workspace, singular };
 
+// What a tick's cueing gave (TickPipeline::cue). refused: the input was not finite (the washout
+// did not step; the tick holds the last reference). The others are washout failures: the
+// washout's reference is not used, the tick falls back to a safe command (docs/online.md,
+// "Washout failures"), counts it and records it.
+enum class CueStatus : uint8_t {
+  ok = 0,
+  refused,     // a non-finite input, refused by the washout
+  failed,      // the washout (its solver) failed
+  infeasible,  // the washout's start was outside its constraints (the MPC's infeasible start)
+  nonfinite,   // the washout returned a non-finite reference
+  late,        // the washout's solve missed its time budget (its control period)
+  count_
+};
+const char* cue_status_name(CueStatus s);  // "ok", "refused", "failed", "infeasible", "nonfinite", "late"
+constexpr int kCueStatuses = static_cast<int>(CueStatus::count_);
+
 // What the motion computer needs of the cueing pipeline: the washout stepped one sample at a
 // time, the controller and the simulated mechanism stepped one tick, and the head motion of an
 // achieved state. The pipeline's object implements it (its washout, its loop step: one
@@ -54,8 +70,8 @@ class TickPipeline {
   // pose at rest.
   virtual void reset_cueing() = 0;
   // One sample of the aircraft's motion at the head, pilot's frame [m/s^2, rad/s] -> the
-  // reference of this tick. False for an input the washout refuses (non-finite).
-  virtual bool cue(const Vec3& force, const Vec3& rate, Desired& reference) = 0;
+  // reference of this tick (valid only when ok).
+  virtual CueStatus cue(const Vec3& force, const Vec3& rate, Desired& reference) = 0;
   // The simulated mechanism at (u, u_dot), the controller's state reset.
   virtual void reset_plant(const Vec6& u, const Vec6& u_dot) = 0;
   // The controller and the simulated mechanism over one tick toward the reference, torques
@@ -156,6 +172,7 @@ class MotionCore {
   void emit(EventKind kind, uint8_t code = 0, uint8_t code2 = 0, double a = 0, double b = 0, double c = 0);
   void reference(const SequencerOutput& so, Desired& ref, CommandRecord& out);
   PlantStatus plant(const Desired& ref, const Envelope& env, CommandRecord& out);
+  void washout_failed(CueStatus why, Desired& ref);
 
   const Platform& platform_;
   TickPipeline* pipeline_;
@@ -185,6 +202,7 @@ class MotionCore {
   uint32_t accepted_ = 0;
   bool want_engage_ = false, want_park_ = false, want_reset_ = false;
   int miss_streak_ = 0;
+  bool cueing_failed_ = false;  // the washout failed this tick: the sequencer falls back next tick
   FaultCause pending_fault_ = FaultCause::none;
   EnvelopeVerdict pending_breach_;
   Desired last_ref_;

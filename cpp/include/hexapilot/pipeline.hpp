@@ -72,6 +72,41 @@ struct CueingSample {
   Vec3 perceived_platform_force = Vec3::Zero(), perceived_platform_rate = Vec3::Zero();
 };
 
+// The back of the chain, one sample: the platform's motion at the pilot's head (cueing.hpp's
+// HeadMotion) and the otolith and canal models (vestibular.hpp's Perception) of the aircraft's and of
+// the platform's motion. One implementation for CueingPipeline and the motion computer's pipeline
+// (motion_pipeline.hpp); `Out` is any record with the fields platform_force, platform_rate,
+// perceived_aircraft_force, perceived_aircraft_rate, perceived_platform_force and
+// perceived_platform_rate (CueingSample, the motion computer's CommandRecord). No allocation.
+class PerceptionStage {
+ public:
+  PerceptionStage(const Vec3& head, double gravity, double dt)
+      : head_(head, gravity), aircraft_(dt), platform_(dt) {}
+  // Both models in steady state for the given inputs (the aircraft's; the platform's motion at the
+  // head).
+  void reset_aircraft(const Vec3& force, const Vec3& rate) { aircraft_.reset(force, rate); }
+  void reset_platform(const Vec3& force, const Vec3& rate) { platform_.reset(force, rate); }
+  // The platform's motion at the head for the pose u with its rate and acceleration.
+  void head_motion(const Vec6& u, const Vec6& u_dot, const Vec6& u_ddot, Vec3& force, Vec3& rate) const {
+    head_.evaluate(u, u_dot, u_ddot, force, rate);
+  }
+  // One sample: the head motion of the platform's state into o.platform_*, then both models.
+  // reset_platform_first: the platform's model starts in steady state at this sample's head motion.
+  template <class Out>
+  void step(const Vec6& u, const Vec6& u_dot, const Vec6& u_ddot, const Vec3& aircraft_force,
+            const Vec3& aircraft_rate, Out& o, bool reset_platform_first = false) {
+    head_.evaluate(u, u_dot, u_ddot, o.platform_force, o.platform_rate);
+    if (reset_platform_first) platform_.reset(o.platform_force, o.platform_rate);
+    aircraft_.step(aircraft_force, aircraft_rate, o.perceived_aircraft_force, o.perceived_aircraft_rate);
+    platform_.step(o.platform_force, o.platform_rate, o.perceived_platform_force, o.perceived_platform_rate);
+  }
+  const Vec3& head() const { return head_.head(); }
+
+ private:
+  HeadMotion head_;
+  vestibular::Perception aircraft_, platform_;
+};
+
 enum class PipelineStatus {
   ok = 0,
   non_finite_input,         // refused: a NaN or an infinity in the aircraft sample or the measured state

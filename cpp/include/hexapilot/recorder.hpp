@@ -102,6 +102,7 @@ enum class EventKind : uint8_t {
   realtime = 6,  // code: bit 0 SCHED_FIFO granted, bit 1 mlockall granted
   adapter = 7,   // the adapter's error
   request = 8,   // an operator's request taken at this tick; code: HostCommand
+  washout = 9,   // a washout failure (motion_core.hpp's CueStatus in code); value[0]: failures so far
 };
 struct EventRecord {
   uint32_t tick = 0;
@@ -135,6 +136,8 @@ struct MotionCounters {
   std::atomic<uint64_t> rejected[kPacketReasons] = {};
   std::atomic<uint64_t> kernel_dropped{0}, limited_ticks{0}, saturated_ticks{0}, sends_failed{0};
   std::atomic<uint64_t> limited_by[8] = {};  // by EnvelopeLimit
+  std::atomic<uint64_t> washout_failures{0};
+  std::atomic<uint64_t> washout_failed_by[8] = {};  // by CueStatus (motion_core.hpp)
   static void bump(std::atomic<uint64_t>& c, uint64_t by = 1) {
     c.store(c.load(std::memory_order_relaxed) + by, std::memory_order_relaxed);
   }

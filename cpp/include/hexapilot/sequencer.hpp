@@ -4,6 +4,7 @@
 //   parking  --at the park pose-->  settled   (or fault, when a fault made it park)
 //   any state --fault (park)--> parking --> fault;   any state --fault (stop)--> fault
 //   fault    --reset-->  settled
+//   engaged  --washout failure-->  engaging (from the last reference to neutral, then engaged)
 //
 // engaging and the lowering phase of parking follow a MotionProfile (a quintic in time, below)
 // whose velocity, acceleration and jerk stay within SequencerSettings' bounds on every axis.
@@ -97,6 +98,10 @@ struct SequencerInput {
   bool host_fresh = false;                           // the newest host sample is younger than watchdog_time
   int valid_run = 0;                    // consecutive valid host samples so far (reset by the watchdog)
   FaultCause fault = FaultCause::none;  // a fault detected this tick
+  // The washout failed at the last tick (its reference was not used): engaged, a profile from the
+  // last reference to neutral, then engaged again (the washout reset, the cues faded in); parking
+  // in its fade-out, the profile to the park pose at once.
+  bool cueing_failed = false;
 };
 
 // What the sequencer says each tick.

@@ -27,6 +27,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -93,6 +94,14 @@ enum class StageStatus {
 };
 const char* stage_status_name(StageStatus s);
 
+// A failure of a washout's own behind the sample it returned (Washout::failure()).
+enum class WashoutFailure : uint8_t {
+  none = 0,
+  failed,      // its solver failed (the sample is the washout's own safe command)
+  infeasible,  // its start was outside its constraints (the same)
+  late,        // its solve missed its time budget (a solve on a thread of its own)
+};
+
 // A washout as the pipeline steps it: one aircraft sample in, one reference sample out (a Desired of
 // trajectory.hpp: the pose u_d(t_k) commanded, its rate, and the acceleration held over
 // [t_k, t_k+1), of which pose and rate are the exact integrals), with a latency of one sample. reset(sample
@@ -112,6 +121,10 @@ class Washout {
   virtual int emitted() const = 0;
   // The trace of the sample returned last, or null for a washout that keeps none.
   virtual const WashoutTrace* trace() const { return nullptr; }
+  // Whether the sample returned last stands in for a failure of the washout's own (a solver that
+  // failed, answered by a safe command of its own); the motion computer then falls back to its
+  // own safe command (docs/online.md, "Washout failures"). Offline runs keep the sample.
+  virtual WashoutFailure failure() const { return WashoutFailure::none; }
   // A copy in its current state (for one pipeline per thread or lane).
   virtual std::unique_ptr<Washout> clone() const = 0;
 };

@@ -28,6 +28,7 @@ __all__ = [
     "replay_session",
     "run_session",
     "session_platform",
+    "washout_kind",
 ]
 
 #: The host packet formats: FlightGear's native FDM (v24) and hexapilot's own.
@@ -66,6 +67,7 @@ def make_computer(
     controller=None,
     washout=None,
     actuator: Mapping | None = None,
+    washout_fault: Mapping | None = None,
     realtime: bool = True,
     platform_name: str = "",
     meta: Mapping | None = None,
@@ -88,10 +90,14 @@ def make_computer(
     controller : Controller, optional
         Default :func:`~hexapilot.cueing.chain.default_controller` of the platform.
     washout : ClassicalWashout, optional
-        Default :func:`~hexapilot.cueing.chain.default_washout` of the platform.
+        Any washout of the cueing pipeline; default
+        :func:`~hexapilot.cueing.chain.default_washout` of the platform.
     actuator : mapping, optional
         The simulated drive instead of the simulated mechanism: ``delay`` [s], ``bandwidth``
         [Hz], ``fail_after`` (ticks).
+    washout_fault : mapping, optional
+        A test double: the washout fails on cue (``kind`` "failed" or "nonfinite", ``at`` its
+        step since a reset, ``count``, ``every_reset``); docs/online.md, "Washout failures".
     realtime : bool
         Ask for SCHED_FIFO and mlockall (refused: said once, it runs anyway).
     platform_name : str
@@ -108,7 +114,13 @@ def make_computer(
     s = _settings(format, settings)
     controller = default_controller(platform) if controller is None else controller
     washout = default_washout(platform) if washout is None else washout
-    record = {**DEFAULT_SETTINGS, **s, "actuator": dict(actuator) if actuator else None}
+    record = {
+        **DEFAULT_SETTINGS,
+        **s,
+        "actuator": dict(actuator) if actuator else None,
+        "washout": washout_kind(washout),
+        "washout_fault": dict(washout_fault) if washout_fault else None,
+    }
     # What a replay needs to rebuild the computer: the platform itself, beside the caller's meta.
     record["meta"] = {"platform": platform.to_dict(), **dict(meta or {})}
     return _core.MotionComputer(
@@ -120,6 +132,7 @@ def make_computer(
         out=str(out),
         realtime=realtime,
         actuator=dict(actuator) if actuator else None,
+        washout_fault=dict(washout_fault) if washout_fault else None,
         settings_json=json.dumps(jsonable(record), allow_nan=False),
         platform_name=platform_name,
         **s,
@@ -127,7 +140,14 @@ def make_computer(
 
 
 def make_replay(
-    platform, *, format: str = "fgnetfdm", controller=None, washout=None, actuator=None, **settings
+    platform,
+    *,
+    format: str = "fgnetfdm",
+    controller=None,
+    washout=None,
+    actuator=None,
+    washout_fault=None,
+    **settings,
 ):
     """The computer's tick stepped by hand (``_core.MotionReplay``), for replaying a session.
 
@@ -138,6 +158,7 @@ def make_replay(
     controller : Controller, optional
     washout : ClassicalWashout, optional
     actuator : mapping, optional
+    washout_fault : mapping, optional
     **settings
         As :func:`make_computer`.
     """
@@ -145,8 +166,29 @@ def make_replay(
     controller = default_controller(platform) if controller is None else controller
     washout = default_washout(platform) if washout is None else washout
     return _core.MotionReplay(
-        platform, controller, washout, actuator=dict(actuator) if actuator else None, **s
+        platform,
+        controller,
+        washout,
+        actuator=dict(actuator) if actuator else None,
+        washout_fault=dict(washout_fault) if washout_fault else None,
+        **s,
     )
+
+
+def washout_kind(washout) -> str:
+    """The name a session records for its washout: "classical".
+
+    Parameters
+    ----------
+    washout : ClassicalWashout
+
+    Returns
+    -------
+    str
+    """
+    if isinstance(washout, _core.ClassicalWashout):
+        return "classical"
+    raise TypeError(f"washout must be a ClassicalWashout, got {type(washout).__name__}")
 
 
 @dataclass
@@ -288,6 +330,7 @@ def replay_session(session, platform=None, controller=None, washout=None):
         controller=controller,
         washout=washout,
         actuator=settings.get("actuator"),
+        washout_fault=settings.get("washout_fault"),
         **keys,
     )
     inputs, ticks = session.inputs, session.ticks
