@@ -127,6 +127,11 @@ SessionRecorder::~SessionRecorder() {
     if (f) std::fclose(f);
 }
 
+void SessionRecorder::set_washout_section(std::function<std::string()> f) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  washout_section_ = std::move(f);
+}
+
 void SessionRecorder::set_telemetry(std::function<void(const CommandRecord&, const std::string&)> f,
                                     double interval) {
   std::lock_guard<std::mutex> lock(mutex_);
@@ -356,7 +361,9 @@ std::string SessionRecorder::summary_locked(bool complete) const {
   for (int c = 2; c < kCueStatuses; ++c)
     s += std::string(c > 2 ? ", " : "") + quoted(cue_status_name(static_cast<CueStatus>(c))) + ": " +
          count(counters_.washout_failed_by[c]);
-  s += "}},\n";
+  s += "}";
+  if (washout_section_) s += ", \"solver\": " + washout_section_();
+  s += "},\n";
   s += "  \"states\": [";
   for (std::size_t i = 0; i < states_.size(); ++i) {
     s += std::string(i ? ", " : "") + "{\"time\": " + number(states_[i].time) +

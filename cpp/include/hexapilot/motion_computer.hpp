@@ -68,6 +68,8 @@ class MotionComputer : private EventSink {
   const ComputerSettings& settings() const { return settings_; }
   // The host watchdog's age of the newest sample at the last tick [s] (inf before any).
   double host_age() const { return host_age_.load(std::memory_order_relaxed); }
+  // session.json's washout.solver section (SessionRecorder::set_washout_section).
+  void set_washout_section(std::function<std::string()> f) { recorder_->set_washout_section(std::move(f)); }
   // The recorder's writer thread runs f(newest command, summary JSON) every `interval` s.
   void set_telemetry(std::function<void(const CommandRecord&, const std::string&)> f, double interval) {
     recorder_->set_telemetry(std::move(f), interval);

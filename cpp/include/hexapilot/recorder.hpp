@@ -184,6 +184,10 @@ class SessionRecorder {
   // newest command (outside the loop thread; the viewer's stream).
   void set_telemetry(std::function<void(const CommandRecord&, const std::string& summary)> f,
                      double interval);
+  // The washout's own section of session.json's "washout" (its "solver": e.g. the MPC's solve
+  // statistics): f returns a JSON object; run by the writer thread and summary_json() (never the
+  // loop thread), so it may read only what is safe to read from any thread (atomics).
+  void set_washout_section(std::function<std::string()> f);
 
  private:
   void run();
@@ -219,6 +223,7 @@ class SessionRecorder {
   std::vector<EventRecord> faults_;
   std::function<void(const CommandRecord&, const std::string&)> telemetry_;
   double telemetry_interval_ = 0.05;
+  std::function<std::string()> washout_section_;
 };
 
 }  // namespace hexapilot
