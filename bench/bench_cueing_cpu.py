@@ -7,8 +7,10 @@ run uses is far less sensitive to other processes than its wall time.
 Prints, with the load average: cue() of the 737 turn against simulate() on the same reference
 with the same controller (thread CPU time; the issue's target: at most x1.2), and a batch of
 cueing runs of the F-16 doublet against a plain lane-loop batch (simulate_batch) of as many runs
-and steps, one thread (process CPU time; target: a cueing step at most x1.5 a lane-loop step).
-Interleaved repeats, medians of the per-repeat ratios.
+and steps, one thread (process CPU time; target: a cueing step at most x1.5 a lane-loop step),
+and the same two batches on two threads in wall time (the issue's 200 evaluations per second on
+two threads; wall time needs two free cores). Interleaved repeats, medians of the per-repeat
+ratios.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="3 s of each manoeuvre, 3 repeats")
     ap.add_argument("--rows", type=int, default=16, help="gene vectors per batch")
+    ap.add_argument("--no-threads", action="store_true", help="skip the two-thread wall-time batch")
     args = ap.parse_args(argv)
     repeats = 3 if args.quick else 7
     dt = 1e-3
@@ -82,6 +85,29 @@ def main(argv=None) -> int:
         f"one thread, lanes {simd['lane_width']} wide: cueing batch {args.rows / mb:.1f} "
         f"evaluations per CPU-second ({args.rows * steps / mb / 1e6:.2f}M steps/s), plain lane "
         f"loop {args.rows * steps / ml / 1e6:.2f}M steps/s: x{ratio:.3f} (target at most x1.5)"
+    )
+    if args.no_threads:
+        return 0
+    problem2 = CueingProblem([doublet], genes=sc.cueing.genes, dt=sc.dt, threads=2)
+    rows2 = 2 * args.rows
+    genes2 = rng.uniform(problem.bounds.lower, problem.bounds.upper, (rows2, problem.n_genes))
+    ctc2 = np.tile([60.0, 900.0] * 6, (rows2, 1))
+    batch_w, lane_w = [], []
+    for _ in range(max(3, repeats - 2)):
+        t = time.perf_counter()
+        problem2.evaluate(genes2)
+        batch_w.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        hp.simulate_batch(p, p, "ctc", path1, ctc2, t_span=steps * sc.dt, dt=sc.dt, threads=2)
+        lane_w.append(time.perf_counter() - t)
+    mb, ml = statistics.median(batch_w), statistics.median(lane_w)
+    ratio = statistics.median([a / b for a, b in zip(batch_w, lane_w)])
+    print(
+        f"load {os.getloadavg()[0]:.1f}: F-16 doublet, {doublet.duration:g} s, {rows2} rows, "
+        f"two threads, wall time: cueing batch {rows2 / mb:.1f} evaluations/s "
+        f"({rows2 * steps / mb / 1e6:.2f}M steps/s), plain lane loop "
+        f"{rows2 * steps / ml / 1e6:.2f}M steps/s: x{ratio:.3f} (target 200 evaluations/s of "
+        f"the 10 s doublet)"
     )
     return 0
 

@@ -1,5 +1,6 @@
 #include "hexapilot/batch.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <exception>
 #include <mutex>
@@ -8,8 +9,36 @@
 #include <thread>
 
 #include "hexapilot/lanes.hpp"
+#include "thread_pool.hpp"
 
 namespace hexapilot {
+
+int detail::pool_threads(int threads, int jobs) {
+  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return std::max(1, std::min(threads, jobs));
+}
+
+void detail::run_pool(int threads, const std::function<void()>& work) {
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto guarded = [&] {
+    try {
+      work();
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (!error) error = std::current_exception();
+    }
+  };
+  if (threads <= 1) {
+    guarded();
+  } else {
+    std::vector<std::thread> pool;
+    pool.reserve(threads);
+    for (int t = 0; t < threads; ++t) pool.emplace_back(guarded);
+    for (std::thread& th : pool) th.join();
+  }
+  if (error) std::rethrow_exception(error);
+}
 
 int batch_kernel(int lanes, int n_rows, bool augmented) {
   if (augmented || lanes == kScalar) return kScalar;
@@ -57,29 +86,12 @@ BatchResult simulate_batch(const Platform& plant, const Platform& model, Control
     return out;
   }
   out.runs.resize(n_rows);
-  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  threads = std::max(1, std::min(threads, n_rows));
   // Work sharing by an atomic index: which thread runs a row changes, its result does not.
   std::atomic<int> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto worker = [&] {
-    try {
-      for (int i; (i = next.fetch_add(1)) < n_rows;)
-        out.runs[i] = simulate(plant, controllers[i], trajectory, settings);
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(error_mutex);
-      if (!error) error = std::current_exception();
-    }
-  };
-  if (threads == 1) {
-    worker();
-  } else {
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
-    for (auto& th : pool) th.join();
-  }
-  if (error) std::rethrow_exception(error);
+  detail::run_pool(detail::pool_threads(threads, n_rows), [&] {
+    for (int i; (i = next.fetch_add(1)) < n_rows;)
+      out.runs[i] = simulate(plant, controllers[i], trajectory, settings);
+  });
   return out;
 }
 

@@ -80,6 +80,11 @@ void HeadMotion::evaluate(const Vec6& u, const Vec6& u_dot, const Vec6& u_ddot, 
                           Vec3& rate) const {
   Mat3 R, E;
   platform_rotation(u, R, E);  // E's columns: e_y, Ry e_x, Ry Rx e_z
+  evaluate(R, E, u_dot, u_ddot, force, rate);
+}
+
+void HeadMotion::evaluate(const Mat3& R, const Mat3& E, const Vec6& u_dot, const Vec6& u_ddot, Vec3& force,
+                          Vec3& rate) const {
   const Vec3 e1 = E.col(0), e2 = E.col(1), e3 = E.col(2);
   const double bd0 = u_dot[3], bd1 = u_dot[4], bd2 = u_dot[5];
   const Vec3 omega = e1 * bd0 + e2 * bd1 + e3 * bd2;
@@ -95,8 +100,8 @@ void HeadMotion::evaluate(const Vec6& u, const Vec6& u_dot, const Vec6& u_ddot, 
   rate = R.transpose() * omega;
 }
 
-CueingScore::CueingScore(const Vec6& home, const AxisRanges& ranges, double dt)
-    : home_(home), ranges_(ranges), dt_(dt) {
+CueingScore::CueingScore(const Vec6& home, const AxisRanges& ranges, double dt, ScoreScope scope)
+    : home_(home), ranges_(ranges), dt_(dt), scope_(scope) {
   if (!(std::isfinite(dt) && dt > 0.0))
     throw std::invalid_argument("dt must be > 0, got " + std::to_string(dt));
   if (!home.allFinite()) throw std::invalid_argument("home must be finite");
@@ -115,16 +120,20 @@ void CueingScore::reset() {
 void CueingScore::add(const Vec6& pa, const Vec6& ps, const Vec6& u, const Vec6& tau) {
   const std::array<double, vestibular::kChannels>& theta = vestibular::kThresholds;
   if (n_ == 0) pa0_ = pa, ps0_ = ps;
-  const Vec6 d = u - home_;
   ++n_;
-  const double inv_n = 1.0 / static_cast<double>(n_);
-  for (int i = 0; i < 6; ++i) {
+  for (int i = 0; i < 6; ++i) {  // what the cost reads
     const double e = ps[i] - pa[i];
     add_compensated(sq_sum_[i], sq_comp_[i], e * e);
     const double ca = pa[i] - pa0_[i], cs = ps[i] - ps0_[i];  // the cues: changes from trim
     const bool felt = std::fabs(cs) > theta[i];
     const bool wrong = std::fabs(ca) <= theta[i] || sign(cs) != sign(ca);
     if (felt && wrong) false_count_[i] += 1.0;
+  }
+  if (scope_ == ScoreScope::cost) return;
+  const Vec6 d = u - home_;
+  const double inv_n = 1.0 / static_cast<double>(n_);
+  for (int i = 0; i < 6; ++i) {
+    const double ca = pa[i] - pa0_[i], cs = ps[i] - ps0_[i];
     felt_[i] = felt_[i] || std::fabs(ca) > theta[i];
     const double da = ca - mean_a_[i], ds = cs - mean_s_[i];
     mean_a_[i] += da * inv_n;
@@ -161,7 +170,7 @@ CueingMetrics CueingScore::result(bool ok) const {
       m.rms_error[i] = m.false_cue_time[i] = 0.0;
       m.correlation[i] = NAN;
     }
-    if (n_ > 0) {
+    if (n_ > 0 && scope_ == ScoreScope::all) {
       m.workspace_used[i] = std::fmax(d_max_[i] / ranges_(i, 1), d_min_[i] / ranges_(i, 0));
       m.peak_torque[i] = peak_[i];
     }

@@ -6,13 +6,11 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <exception>
 #include <memory>
-#include <mutex>
 #include <stdexcept>
-#include <thread>
 
 #include "lanes_internal.hpp"
+#include "thread_pool.hpp"
 
 namespace hexapilot {
 
@@ -268,31 +266,15 @@ void simulate_lanes(const Platform& plant, const std::vector<Controller>& contro
     if (!same_params(c.model().params(), controllers[0].model().params()))
       throw std::invalid_argument("simulate_lanes: all controllers must share one model");
   const Mechanism plant_m = mechanism_of(plant), model_m = mechanism_of(controllers[0].model());
-  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  threads = std::max(1, std::min(threads, n_rows));
+  threads = pool_threads(threads, n_rows);
   Queue queue;
   queue.n_rows = n_rows;
   queue.threads = threads;
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto work = [&] {
-    try {
-      auto w = std::make_unique<Worker>(plant, controllers, trajectory, settings, plant_m, model_m, width,
-                                        runs, queue);
-      w->run();
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(error_mutex);
-      if (!error) error = std::current_exception();
-    }
-  };
-  if (threads == 1) {
-    work();
-  } else {
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t) pool.emplace_back(work);
-    for (auto& th : pool) th.join();
-  }
-  if (error) std::rethrow_exception(error);
+  run_pool(threads, [&] {
+    auto w = std::make_unique<Worker>(plant, controllers, trajectory, settings, plant_m, model_m, width, runs,
+                                      queue);
+    w->run();
+  });
 }
 
 }  // namespace hexapilot

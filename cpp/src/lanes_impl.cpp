@@ -101,6 +101,8 @@ void HEXAPILOT_STEP(const Mechanism& plant, const Mechanism& model, const StepSe
   }
   store(x.cost, b.cost);
   for (int i = 0; i < 6; ++i) store(out.u_ddot[i], b.u_ddot[i]), store(out.tau[i], b.tau[i]);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) store(out.R[i][j], b.R[3 * i + j]), store(out.E[i][j], b.E[3 * i + j]);
   for (int l = 0; l < kW; ++l)
     b.status[l] = st.code[l], b.fail_stage[l] = st.stage[l], b.sampled[l] = st.sampled[l];
 }

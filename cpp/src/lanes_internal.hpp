@@ -44,9 +44,10 @@ struct LaneBlock {
   int status[kMaxWidth];      // kOk, or why the run ended in this step
   int fail_stage[kMaxWidth];  // 0: at t, 1, 2: t + h/2, 3: t + h
   bool sampled[kMaxWidth];    // the sample was recorded (the metrics include it)
-  // Where sampled: the plant's acceleration and the crank torques at the sample (the cueing
-  // batch's head motion and score read them; simulate_lanes does not).
-  double u_ddot[6][kMaxWidth], tau[6][kMaxWidth];
+  // Where sampled: the plant's acceleration, the crank torques, the platform's rotation R_p and
+  // angular-velocity map E (row-major) at the sample (the cueing batch's head motion and score
+  // read them; simulate_lanes does not).
+  double u_ddot[6][kMaxWidth], tau[6][kMaxWidth], R[9][kMaxWidth], E[9][kMaxWidth];
 };
 
 // One step of every active lane (lanes_impl.cpp, one per width): loop_kernel.hpp's step.

@@ -576,10 +576,12 @@ struct ReferenceT {
 };
 
 // What the step saw and applied at its sample: the plant's acceleration under tau (RK4's first
-// stage), tau, the errors the controller saw, and cos/sin of the crank angles.
+// stage), tau, the errors the controller saw, cos/sin of the crank angles, and the platform's
+// rotation R_p and angular-velocity map E at the sample (the cueing batch's head motion reads them).
 template <class T>
 struct SampleT {
   T u_ddot[6], tau[6], e_seen[6], e_dot_seen[6], cb[6], sb[6];
+  T R[3][3], E[3][3];
 };
 
 // The controller at one stage (0: the sample): its model (the plant's evaluation when they are
@@ -677,6 +679,8 @@ void closed_loop_step(const Mechanism& plant, const Mechanism& model, const Step
     out.u_ddot[i] = a1[i], out.tau[i] = tau[i], out.e_seen[i] = y[i], out.e_dot_seen[i] = yd[i];
     out.cb[i] = d.cb[i], out.sb[i] = d.sb[i];
   }
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) out.R[i][j] = d.R[i][j], out.E[i][j] = d.E[i][j];
   if (!any(more)) return;
 
   // RK4 stages 2-4; with hold = false the controller is evaluated at each of them.

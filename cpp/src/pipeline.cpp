@@ -4,16 +4,14 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <exception>
-#include <mutex>
 #include <optional>
 #include <stdexcept>
-#include <thread>
 
 #include "hexapilot/batch.hpp"
 #include "hexapilot/kinematics.hpp"
 #include "hexapilot/lanes.hpp"
 #include "lanes_internal.hpp"
+#include "thread_pool.hpp"
 
 namespace hexapilot {
 
@@ -528,7 +526,8 @@ class alignas(64) CueingLanes final : public detail::LaneHost {
         head_(shared.s.head, shared.plant.params().gravity) {
     for (int l = 0; l < detail::kMaxWidth; ++l) {
       lanes_[l].per = vestibular::Perception(shared.s.loop.dt);
-      lanes_[l].score.emplace(shared.plant.params().home_pose, shared.s.ranges, shared.s.loop.dt);
+      lanes_[l].score.emplace(shared.plant.params().home_pose, shared.s.ranges, shared.s.loop.dt,
+                              ScoreScope::cost);
     }
   }
 
@@ -620,23 +619,31 @@ class alignas(64) CueingLanes final : public detail::LaneHost {
   }
 
   // The lane's reference over the step from sample k (as CueingPipeline: ReferenceSegment::held).
+  // With hold (the tuning's case) the step reads only its start: the rest of the block is not
+  // written.
   void prepare(int l) {
     Lane& L = lanes_[l];
     const bool last = L.k == L.last;
     const bool next = !ss_.hold && !last;
     while (L.n_refs < (next ? 2 : 1)) feed(L);
-    // As CueingPipeline: the start only with hold (or at the last sample), else held to the next.
-    const ReferenceSegment seg = next ? ReferenceSegment::held(L.refs[0], L.refs[1], ss_.h)
-                                      : ReferenceSegment{L.refs[0], L.refs[0], L.refs[0]};
-    const Desired* d[3] = {&seg.start, &seg.middle, &seg.end};
-    for (int w = 0; w < 3; ++w)
-      for (int i = 0; i < 6; ++i) {
-        b_.des[w][0][i][l] = d[w]->u[i];
-        b_.des[w][1][i][l] = d[w]->u_dot[i];
-        b_.des[w][2][i][l] = d[w]->u_ddot[i];
-      }
     b_.last[l] = last;
     for (int i = 0; i < 6; ++i) L.u[i] = b_.u[i][l], L.v[i] = b_.v[i][l];
+    if (ss_.hold) return put(l, 0, L.refs[0]);
+    // As CueingPipeline: the start only at the last sample, else held to the next.
+    if (!next) {
+      for (int w = 0; w < 3; ++w) put(l, w, L.refs[0]);
+      return;
+    }
+    const ReferenceSegment seg = ReferenceSegment::held(L.refs[0], L.refs[1], ss_.h);
+    put(l, 0, seg.start), put(l, 1, seg.middle), put(l, 2, seg.end);
+  }
+
+  void put(int l, int w, const Desired& d) {
+    for (int i = 0; i < 6; ++i) {
+      b_.des[w][0][i][l] = d.u[i];
+      b_.des[w][1][i][l] = d.u_dot[i];
+      b_.des[w][2][i][l] = d.u_ddot[i];
+    }
   }
 
   void after(int l) {
@@ -644,8 +651,11 @@ class alignas(64) CueingLanes final : public detail::LaneHost {
     if (b_.sampled[l]) {
       Vec6 u_ddot, tau;
       for (int i = 0; i < 6; ++i) u_ddot[i] = b_.u_ddot[i][l], tau[i] = b_.tau[i][l];
+      Mat3 R, E;  // the plant's at the sample, from the step (as platform_rotation at L.u)
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) R(i, j) = b_.R[3 * i + j][l], E(i, j) = b_.E[3 * i + j][l];
       Vec3 f, w, pf, pw;
-      head_.evaluate(L.u, L.v, u_ddot, f, w);
+      head_.evaluate(R, E, L.v, u_ddot, f, w);
       if (L.k == 0) L.per.reset(f, w);
       L.per.step(f, w, pf, pw);
       L.score->add(sh_.aircraft[L.motion][L.k], stack(pf, pw), L.u, tau);
@@ -745,36 +755,20 @@ CueingBatchResult cueing_batch(const Platform& plant, const Platform& model, con
         aircraft[j][k] = stack(pf, pw);
       }
     }
-  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  threads = std::max(1, std::min(threads, n_jobs));
+  threads = detail::pool_threads(threads, n_jobs);
   std::atomic<int> next{0};
   BatchShared shared{plant, controllers, washouts, motions, aircraft, s, n_motions, out, next, n_jobs};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto worker = [&] {
-    try {
-      if (use_lanes) {
-        auto w = std::make_unique<CueingLanes>(shared, width);
-        w->run();
-        return;
-      }
-      for (int job; (job = shared.claim()) >= 0;) {
-        CueingPipeline p(plant, controllers[job / n_motions], washouts[job / n_motions], s);
-        out.cost[job] = run_cost(p, motions[job % n_motions], out.status[job]);
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(error_mutex);
-      if (!error) error = std::current_exception();
+  detail::run_pool(threads, [&] {
+    if (use_lanes) {
+      auto w = std::make_unique<CueingLanes>(shared, width);
+      w->run();
+      return;
     }
-  };
-  if (threads == 1) {
-    worker();
-  } else {
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
-    for (auto& th : pool) th.join();
-  }
-  if (error) std::rethrow_exception(error);
+    for (int job; (job = shared.claim()) >= 0;) {
+      CueingPipeline p(plant, controllers[job / n_motions], washouts[job / n_motions], s);
+      out.cost[job] = run_cost(p, motions[job % n_motions], out.status[job]);
+    }
+  });
   return out;
 }
 

@@ -16,6 +16,7 @@
 #include "common.hpp"
 #include "hexapilot/batch.hpp"
 #include "hexapilot/cueing.hpp"
+#include "hexapilot/lanes.hpp"
 #include "hexapilot/loop.hpp"
 #include "hexapilot/pipeline.hpp"
 #include "hexapilot/preset.hpp"
@@ -294,6 +295,33 @@ TEST(CueingScore, NoPerceptionInARunOfOneSampleAndNoCorrelationWithoutACue) {
   EXPECT_THROW(CueingScore(Params().home_pose, -some_ranges(), 1e-3), std::invalid_argument);
 }
 
+TEST(CueingScore, TheCostScopeKeepsTheCostExactlyAndNothingElse) {
+  const Vec6 home = Params().home_pose;
+  CueingScore all(home, some_ranges(), 1e-3), cost(home, some_ranges(), 1e-3, ScoreScope::cost);
+  std::mt19937 rng(11);
+  std::normal_distribution<double> N(0.0, 1.0);
+  for (int k = 0; k < 3000; ++k) {
+    Vec6 pa, ps, u, tau;
+    for (int i = 0; i < 6; ++i) {
+      const double th = vestibular::kThresholds[i];
+      pa[i] = 3 * th * std::sin(0.002 * (1 + i) * k), ps[i] = pa[i] + th * N(rng);
+      u[i] = home[i] + 0.01 * N(rng), tau[i] = 10 * N(rng);
+    }
+    all.add(pa, ps, u, tau), cost.add(pa, ps, u, tau);
+  }
+  const CueingMetrics a = all.result(true), c = cost.result(true);
+  EXPECT_EQ(c.cost, a.cost);
+  EXPECT_EQ(c.rms_error, a.rms_error);
+  EXPECT_EQ(c.false_cue_time, a.false_cue_time);
+  EXPECT_EQ(c.duration, a.duration);
+  EXPECT_EQ(c.samples, a.samples);
+  EXPECT_EQ(c.workspace_used, Vec6::Zero());
+  EXPECT_EQ(c.peak_torque, Vec6::Zero());
+  for (int i = 0; i < 6; ++i) EXPECT_TRUE(std::isnan(c.correlation[i])) << i;
+  EXPECT_GT(a.peak_torque.minCoeff(), 0.0);
+  EXPECT_EQ(cost.result(false).cost, INFINITY);
+}
+
 TEST(FailedAxis, IsTheLargestShareOfAchievedAndCommanded) {
   const Vec6 home = Params().home_pose;
   const AxisRanges r = some_ranges();
@@ -527,7 +555,8 @@ TEST(Pipeline, AMeasuredPlatformIsScoredAsTheSimulatedOne) {
   EXPECT_NEAR(meas.metrics().cost, sim.metrics().cost, 1e-12 * sim.metrics().cost);
 }
 
-TEST(CueingBatch, LanesEqualTheScalarLoopAndOnePipeline) {
+// The batch of cueing runs in lanes of `width` against the scalar loop and one pipeline per run.
+void check_batch_against_pipelines(bool hold, int width) {
   const Platform p(preset("prototype"));
   const std::vector<AircraftSample> a = manoeuvre(1200, 1e-3), b = manoeuvre(700, 1e-3);
   std::vector<double> fa, wa, fb, wb;
@@ -547,9 +576,8 @@ TEST(CueingBatch, LanesEqualTheScalarLoopAndOnePipeline) {
     rows.insert(rows.end(), v, v + kWashoutParameters);
   }
   const Controller ctc = default_ctc(p);
-  const PipelineSettings s = pipeline_settings(true);
-  const CueingBatchResult lanes =
-      cueing_batch(p, p, ctc, rows.data(), nullptr, 10, motions, s, 2, kLanesBest);
+  const PipelineSettings s = pipeline_settings(hold);
+  const CueingBatchResult lanes = cueing_batch(p, p, ctc, rows.data(), nullptr, 10, motions, s, 2, width);
   const CueingBatchResult scalar = cueing_batch(p, p, ctc, rows.data(), nullptr, 10, motions, s, 1, kScalar);
   for (int r = 0; r < 10; ++r) {
     EXPECT_EQ(lanes.refused[r], r == 7);
@@ -566,6 +594,19 @@ TEST(CueingBatch, LanesEqualTheScalarLoopAndOnePipeline) {
       EXPECT_EQ(scalar.cost[r * 2 + j], run.metrics.cost) << r << " " << j;
     }
   }
+}
+
+TEST(CueingBatch, LanesEqualTheScalarLoopAndOnePipeline) { check_batch_against_pipelines(true, kLanesBest); }
+
+// The loop reading the next reference at the step's end (hold = false), and every lane width this
+// CPU runs: the head motion from the step's own rotation, the cost-only score.
+TEST(CueingBatch, EveryLaneWidthWithAndWithoutHoldEqualsThePipelines) {
+  for (const bool hold : {true, false})
+    for (const int width : {2, 4, 8}) {
+      if (!lane_width_supported(width)) continue;
+      SCOPED_TRACE("hold " + std::to_string(hold) + ", width " + std::to_string(width));
+      check_batch_against_pipelines(hold, width);
+    }
 }
 
 }  // namespace

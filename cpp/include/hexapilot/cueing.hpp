@@ -40,6 +40,10 @@ class HeadMotion {
  public:
   HeadMotion(const Vec3& head, double gravity);  // std::invalid_argument for non-finite values, g <= 0
   void evaluate(const Vec6& u, const Vec6& u_dot, const Vec6& u_ddot, Vec3& force, Vec3& rate) const;
+  // The same given R_p and E at u (kinematics.hpp's platform_rotation, or the loop's own at the
+  // sample): what evaluate computes after them.
+  void evaluate(const Mat3& R, const Mat3& E, const Vec6& u_dot, const Vec6& u_ddot, Vec3& force,
+                Vec3& rate) const;
   const Vec3& head() const { return head_; }
 
  private:
@@ -67,13 +71,18 @@ struct CueingMetrics {
   int samples = 0;
 };
 
+// What a CueingScore accumulates: every metric, or only what the cost reads (the rms errors and
+// the false-cue times: the tuning's batch, which keeps nothing else; its other metrics stay zero
+// and its correlations NaN).
+enum class ScoreScope { all, cost };
+
 // The metrics accumulated one sample at a time, in constant memory: compensated sums (Neumaier)
 // for the mean square errors, and Welford's updates of the cues' means and co-moments for the
 // correlation (stable where the two-pass formula is, whatever the trim). No allocation.
 class CueingScore {
  public:
   // std::invalid_argument for a dt that is not > 0, a non-finite home, ranges validate_ranges refuses.
-  CueingScore(const Vec6& home, const AxisRanges& ranges, double dt);
+  CueingScore(const Vec6& home, const AxisRanges& ranges, double dt, ScoreScope scope = ScoreScope::all);
   void reset();
   // One sample: the aircraft's and the platform's perceived channels, the achieved pose, the torque.
   void add(const Vec6& perceived_aircraft, const Vec6& perceived_platform, const Vec6& u, const Vec6& tau);
@@ -87,6 +96,7 @@ class CueingScore {
   Vec6 home_;
   AxisRanges ranges_;
   double dt_;
+  ScoreScope scope_;
   int n_ = 0;
   Vec6 pa0_, ps0_;                             // the first sample (trim)
   Vec6 sq_sum_, sq_comp_;                      // sum of (p_s - p_a)^2 and its compensation
