@@ -20,24 +20,9 @@ import numpy as np
 from hexapilot.cueing.motion import AircraftMotion
 from hexapilot.online.packets import encode_host_packet, fgnetfdm_from_motion
 from hexapilot.online.session import read_session
+from hexapilot.online.telemetry import parse_address
 
 __all__ = ["fly_live", "load_motion", "parse_address", "send_motion"]
-
-
-def parse_address(text: str, what: str = "address") -> tuple[str, int]:
-    """``HOST:PORT`` as (host, port).
-
-    Parameters
-    ----------
-    text : str
-        ``HOST:PORT``, a port in 1..65535.
-    what : str
-        How an error names the value (e.g. ``"--to"``).
-    """
-    host, sep, port = str(text).rpartition(":")
-    if not sep or not host or not port.isdigit() or not (1 <= int(port) <= 65535):
-        raise ValueError(f"{what} must be HOST:PORT with a port in 1..65535, got {text!r}")
-    return host, int(port)
 
 
 def load_motion(source) -> AircraftMotion:
