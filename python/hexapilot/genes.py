@@ -83,6 +83,7 @@ __all__ = [
     "CONTROLLERS",
     "CONTROLLER_BOUNDS",
     "CUEING_BOUNDS",
+    "CUEING_UNITS",
     "DEFAULT_BOUNDS",
     "GENE_KINDS",
     "PILOT_BOUNDS",
@@ -98,6 +99,7 @@ __all__ = [
     "gene_names",
     "interval_text",
     "washout_field",
+    "washout_unit",
 ]
 
 CONTROLLERS = tuple(_core.controller_names())
@@ -536,26 +538,44 @@ def gene_bounds(
 # --------------------------------------------------------------------------------------------
 
 CUEING_BOUNDS: dict[str, tuple[float, float]] = {
-    "force_scale": (0.1, 1.0),  # -
-    "force_limit": (0.5, 5.0),  # m/s^2
-    "hp_frequency": (0.5, 10.0),  # rad/s
-    "hp_damping": (0.5, 2.0),  # -
-    "hp_break": (0.1, 5.0),  # rad/s
-    "tilt_frequency": (0.5, 10.0),  # rad/s
-    "tilt_damping": (0.5, 2.0),  # -
-    "tilt_limit": (math.radians(1.0), math.radians(20.0)),  # rad
-    "tilt_rate_limit": (math.radians(0.5), math.radians(6.0)),  # rad/s
-    "tilt_servo_time": (0.02, 0.5),  # s (>= dt is checked against the problem's step)
-    "rate_scale": (0.1, 1.0),  # -
-    "rate_limit": (0.1, 1.0),  # rad/s
-    "rot_frequency": (0.2, 5.0),  # rad/s
-    "rot_damping": (0.5, 2.0),  # -
+    "force_scale": (0.1, 1.0),
+    "force_limit": (0.5, 5.0),
+    "hp_frequency": (0.5, 10.0),
+    "hp_damping": (0.5, 2.0),
+    "hp_break": (0.1, 5.0),
+    "tilt_frequency": (0.5, 10.0),
+    "tilt_damping": (0.5, 2.0),
+    "tilt_limit": (math.radians(1.0), math.radians(20.0)),
+    "tilt_rate_limit": (math.radians(0.5), math.radians(6.0)),
+    "tilt_servo_time": (0.02, 0.5),  # s; >= dt is checked against the problem's step
+    "rate_scale": (0.1, 1.0),
+    "rate_limit": (0.1, 1.0),
+    "rot_frequency": (0.2, 5.0),
+    "rot_damping": (0.5, 2.0),
 }
-"""Default search bounds per field of ClassicalWashout (lower, upper), in its units: around the
-defaults and the published starting values of docs/cueing.md (scales 0.3-0.7, high-pass
-frequencies 2.5-5 rad/s, damping 0.7-1, break frequencies 0.2-2 rad/s), wide enough for a small
-and a large platform, and inside the validity bounds. The controller's genes, when tuned, take
+"""Default search bounds per field of ClassicalWashout (lower, upper), in its units
+(:data:`CUEING_UNITS`): around the defaults and the published starting values of docs/cueing.md
+(scales 0.3-0.7, high-pass frequencies 2.5-5 rad/s, damping 0.7-1, break frequencies 0.2-2
+rad/s), wide enough for a small and a large platform, and inside the validity bounds. The controller's genes, when tuned, take
 :data:`hexapilot.genes.DEFAULT_BOUNDS`."""
+
+CUEING_UNITS: dict[str, str] = {
+    "force_scale": "-",
+    "force_limit": "m/s^2",
+    "hp_frequency": "rad/s",
+    "hp_damping": "-",
+    "hp_break": "rad/s",
+    "tilt_frequency": "rad/s",
+    "tilt_damping": "-",
+    "tilt_limit": "rad",
+    "tilt_rate_limit": "rad/s",
+    "tilt_servo_time": "s",
+    "rate_scale": "-",
+    "rate_limit": "rad/s",
+    "rot_frequency": "rad/s",
+    "rot_damping": "-",
+}
+"""The unit of each field of ClassicalWashout, the unit its genes and reports are written in."""
 
 _AXIS_SUFFIXES = ("_x", "_y", "_z", "_roll", "_pitch", "_yaw")
 
@@ -572,6 +592,18 @@ def washout_field(name: str) -> str:
         if name.endswith(s) and name[: -len(s)] in CUEING_BOUNDS:
             return name[: -len(s)]
     return name
+
+
+def washout_unit(name: str) -> str:
+    """The unit of a washout parameter or field (:data:`CUEING_UNITS`): ``"tilt_limit_pitch"``
+    -> ``"rad"``; a name that is not a washout parameter (a controller gene) -> ``""``.
+
+    Parameters
+    ----------
+    name : str
+        A name of ``ClassicalWashout.parameter_names``, a field name, or a controller gene.
+    """
+    return CUEING_UNITS.get(washout_field(name), "")
 
 
 @functools.lru_cache(maxsize=1)

@@ -272,3 +272,18 @@ def test_cueing_ga_on_a_local_dask_cluster_equals_local():
         remote = tuning.tune(pr, scheduler=cluster.scheduler_address, **settings)
     assert remote.best_cost == local.best_cost
     assert np.array_equal(remote.best_genes, local.best_genes)
+
+
+def test_every_washout_parameter_has_a_unit():
+    """Each of the washout's parameters has a unit (a field added without one fails), and the
+    angle limits are the ones written in radians: the default tilt limit, in rad, is a few degrees."""
+    from hexapilot.genes import CUEING_BOUNDS, CUEING_UNITS, washout_unit
+
+    assert set(CUEING_UNITS) == set(CUEING_BOUNDS)
+    for n in cu.ClassicalWashout.parameter_names:
+        assert washout_unit(n), n
+    assert washout_unit("kp3") == ""
+    w = cu.ClassicalWashout()
+    vec = dict(zip(cu.ClassicalWashout.parameter_names, w.to_vector()))
+    assert washout_unit("tilt_limit") == "rad" and washout_unit("rate_limit_yaw") == "rad/s"
+    assert math.radians(1.0) < vec["tilt_limit"] < math.radians(30.0)

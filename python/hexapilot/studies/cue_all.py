@@ -27,6 +27,7 @@ from hexapilot.cueing.flight import AIRCRAFT, MANOEUVRES
 from hexapilot.cueing.metrics import metrics_summary
 from hexapilot.cueing.motion import AircraftMotion
 from hexapilot.cueing.perception import CHANNELS
+from hexapilot.genes import washout_unit
 
 __all__ = [
     "CSV_HEADER",
@@ -272,6 +273,12 @@ def compare_all(
     )
 
 
+def _gene_heading(name: str) -> str:
+    """A tuned gene's column heading with its unit: ``"tilt_limit_pitch [rad]"``."""
+    unit = washout_unit(name)
+    return f"{name} [{unit}]" if unit and unit != "-" else name
+
+
 def _num(v: float) -> str:
     if isinstance(v, float) and math.isinf(v):
         return "inf"
@@ -369,7 +376,7 @@ def render_markdown(summary: CueAllSummary, figure: str | None = None) -> str:
         "",
         "## Tuned parameters",
         "",
-        "| manoeuvre | platform | " + " | ".join(s["genes"]) + " |",
+        "| manoeuvre | platform | " + " | ".join(_gene_heading(g) for g in s["genes"]) + " |",
         "| --- | --- |" + " ---: |" * len(s["genes"]),
     ]
     for r in summary.rows:

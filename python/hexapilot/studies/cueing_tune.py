@@ -25,6 +25,7 @@ import numpy as np
 
 from hexapilot.cueing import CHANNELS, AircraftMotion, cue, fly, workspace_ranges
 from hexapilot.cueing.metrics import metrics_summary
+from hexapilot.genes import washout_unit
 from hexapilot.io import RunFolder, make_meta, read_json, write_json, write_markdown
 from hexapilot.scenario import Scenario
 from hexapilot.studies.runs import write_config
@@ -396,12 +397,15 @@ def render_cueing_report(summary: Mapping[str, Any], title: str) -> str:
         "",
         "## The tuned parameters",
         "",
-        "| gene | default | tuned | search bounds |",
-        "| --- | ---: | ---: | --- |",
+        "| gene | unit | default | tuned | search bounds |",
+        "| --- | --- | ---: | ---: | --- |",
     ]
     for n, g in summary["genes"].items():
         lo, hi = g["bounds"]
-        lines.append(f"| {n} | {_num(g['default'])} | {_num(g['tuned'])} | [{lo:.4g}, {hi:.4g}] |")
+        unit = washout_unit(n) or "-"
+        lines.append(
+            f"| {n} | {unit} | {_num(g['default'])} | {_num(g['tuned'])} | [{lo:.4g}, {hi:.4g}] |"
+        )
     lines += ["", "Washout parameters not listed keep their defaults (docs/cueing.md).", ""]
     return "\n".join(lines)
 
