@@ -355,3 +355,33 @@ def test_the_batch_of_cueing_runs_equals_cue(platforms):
             r = cu.cue(m, washout=base.washout_for(gi), platform=p, dt=2e-3)
             assert lanes[i, j] == pytest.approx(r.metrics.cost, rel=1e-12)
     assert _core.simd_info()["lane_width"] in (2, 4, 8)
+
+
+@pytest.mark.parametrize("hold", [True, False])
+def test_every_lane_width_of_the_cueing_batch_equals_cue(hold, platforms):
+    """Each lane width this CPU runs, with and without hold (the loop reading the next reference
+    at the step's end), against cue() run by run: the lanes' head motion takes the step's own
+    rotation and their score keeps only the cost's terms, so only round-off may differ."""
+    from hexapilot.tuning.cueing import CueingProblem
+
+    p = platforms["prototype"]
+    ms = {"mixed": _synthetic("mixed", 1.0)}
+    genes = ["hp_frequency", "tilt_frequency"]
+    rng = np.random.default_rng(9)
+    widths = _core.simd_info()["lane_widths"]
+    first = CueingProblem(
+        ms, genes=genes, platform=p, dt=2e-3, hold=hold, threads=1, lanes=widths[0]
+    )
+    g = np.vstack(
+        [first.default_genes(), rng.uniform(first.bounds.lower, first.bounds.upper, (4, 4))]
+    )
+    expected = [
+        cu.cue(
+            ms["mixed"], washout=first.washout_for(gi), platform=p, dt=2e-3, hold=hold
+        ).metrics.cost
+        for gi in g
+    ]
+    assert np.isfinite(expected).all()
+    for w in widths:
+        problem = CueingProblem(ms, genes=genes, platform=p, dt=2e-3, hold=hold, threads=1, lanes=w)
+        np.testing.assert_allclose(problem.evaluate_per_motion(g)[:, 0], expected, rtol=1e-12)
