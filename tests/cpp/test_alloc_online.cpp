@@ -118,9 +118,34 @@ TEST(NoAllocationOnline, MotionComputerTicksOnThePipeline) {
   MotionPipeline pipe(p, ctrl, washout, 1e-3);
   MotionCounters counters;
   MotionCore core(p, &pipe, nullptr, quick(HostFormat::fgnetfdm, HostMode::mda), counters);
+  // An engage request: the junk datagram beside each host packet resets the host's valid run,
+  // so the automatic engage alone would never fire and the cueing would not run.
+  core.request(HostCommand::engage);
   EXPECT_EQ(motion_ticks(core, 4000, HostFormat::fgnetfdm), 0);
   EXPECT_EQ(core.state(), MotionState::settled);  // the whole sequence ran
   EXPECT_GT(counters.accepted.load(), 100u);
+}
+
+TEST(NoAllocationOnline, MotionComputerTicksThroughWashoutFailuresAndTheirFallback) {
+  // The washout fails (failed, then a non-finite reference after the next reset): the
+  // continuation, the counters, the event, the profile to neutral and the restart in trim.
+  const Platform p;
+  const Controller ctrl(p, Gains());
+  const ClassicalWashout classical(WashoutParams(), p.params().home_pose, p.params().gravity, 1e-3);
+  const FailingWashout failing(FailingWashout(classical, FailingWashout::Kind::nonfinite, 400, 1, true),
+                               FailingWashout::Kind::failed, 200);
+  MotionPipeline pipe(p, ctrl, failing, 1e-3);
+  MotionCounters counters;
+  struct Sink : EventSink {
+    long washout = 0;
+    void event(const EventRecord& e) override { washout += e.kind == EventKind::washout; }
+  } sink;
+  MotionCore core(p, &pipe, nullptr, quick(HostFormat::fgnetfdm, HostMode::mda), counters, &sink);
+  core.request(HostCommand::engage);  // the junk beside the host keeps its valid run short
+  EXPECT_EQ(motion_ticks(core, 6000, HostFormat::fgnetfdm), 0);
+  EXPECT_GE(counters.washout_failures.load(), 2u);
+  EXPECT_EQ(sink.washout, static_cast<long>(counters.washout_failures.load()));
+  EXPECT_EQ(core.state(), MotionState::settled);
 }
 
 TEST(NoAllocationOnline, MotionComputerTicksOnTheSimulatedDrive) {
