@@ -4,10 +4,13 @@ against the limits themselves, the colours, the charts' window, and `hexapilot v
 input (exit 2)."""
 
 import json
+import shutil
 import socket
+import struct
 
 import numpy as np
 import pytest
+from recorded_session import record_session
 
 import hexapilot as hp
 from hexapilot import cueing as cu
@@ -15,6 +18,7 @@ from hexapilot.cli import main
 from hexapilot.io import RunFolder, make_meta, write_json
 from hexapilot.online.telemetry import HEAD_SERIES
 from hexapilot.paper import paper_genes
+from hexapilot.rotations import matrix_from_euler
 from hexapilot.studies import runs
 from hexapilot.viewer.charts import window
 from hexapilot.viewer.legs import COLOURS, WARN, leg_colours, leg_use
@@ -125,14 +129,129 @@ def test_a_run_folder_without_motion_says_why(tmp_path):
         replay.load()
 
 
-def test_a_recorded_session_says_it_is_not_replayed_yet(tmp_path):
-    folder = tmp_path / "session"
-    with RunFolder(folder, make_meta("serve", None, {})) as run:
-        run.path("commands.bin").write_bytes(b"")
-    replay = open_run_folder(folder)
-    assert replay.runs == {} and replay.command == "serve"
-    assert "a session the motion computer recorded" in replay.message
-    assert "does not replay recorded sessions yet" in replay.message
+@pytest.fixture(scope="module")
+def session_run(tmp_path_factory):
+    return record_session(tmp_path_factory.mktemp("serve") / "session")
+
+
+def _recorded(raw: bytes, tick: int, offset: int, n: int) -> np.ndarray:
+    """n doubles of tick ``tick``'s command at ``offset`` (docs/online.md's layout, read here
+    with struct)."""
+    return np.array(struct.unpack_from(f"<{n}d", raw, COMMAND_BYTES * tick + offset))
+
+
+#: The command packet's size and its fields' offsets (docs/online.md, "The command stream").
+COMMAND_BYTES = 608
+OFFSETS = {
+    "time": (24, 1),
+    "torque": (128, 6),
+    "pose_command": (176, 6),
+    "pose": (224, 6),
+    "pose_rate": (272, 6),
+    "aircraft_force": (416, 3),
+    "platform_rate": (488, 3),
+    "perceived_platform_force": (560, 3),
+}
+
+
+def test_a_recorded_session_is_replayed_from_its_own_records(session_run):
+    replay = open_run_folder(session_run)
+    assert replay.message is None and replay.command == "serve" and list(replay.runs) == ["session"]
+    m = replay.load()
+    raw = (session_run / "commands.bin").read_bytes()
+    n = len(raw) // COMMAND_BYTES
+    assert n > 2000 and m.notes == []  # a complete session of a few seconds at 1 kHz
+    # Every 5th tick and the last (200 Hz of a 1 kHz session), each the recorded command.
+    ticks = np.rint(m.t * 1000).astype(int)
+    assert ticks[0] == 0 and ticks[-1] == n - 1 and np.all(np.diff(ticks[:-1]) == 5)
+    for k in (0, len(ticks) // 3, len(ticks) // 2, len(ticks) - 1):
+        tick = int(ticks[k])
+        assert _recorded(raw, tick, *OFFSETS["time"])[0] == m.t[k]
+        for name, got in (
+            ("pose", m.u[k]),
+            ("pose_rate", m.u_dot[k]),
+            ("pose_command", m.u_d[k]),
+            ("torque", m.tau[k]),
+            ("aircraft_force", m.cues["aircraft_force"][k]),
+            ("platform_rate", m.cues["platform_rate"][k]),
+            ("perceived_platform_force", m.cues["perceived_platform_force"][k]),
+        ):
+            np.testing.assert_array_equal(got, _recorded(raw, tick, *OFFSETS[name]), err_msg=name)
+    # The platform session.json records (the prototype), the state of every sample and the
+    # session's events, the state changes marked.
+    assert m.platform.to_dict() == hp.Platform.preset("prototype").to_dict()
+    runs = [x for i, x in enumerate(m.states) if i == 0 or x != m.states[i - 1]]
+    changes = ["engaging", "engaged", "parking", "settled"]  # engaging with packet 0, or after
+    assert runs[runs[0] == "settled" :] == changes
+    marked = [(t, what) for t, what, mark in m.events if mark]
+    assert [w for _, w in marked] == [f"state {x}" for x in ["settled", *changes]]
+    assert marked[0][0] == 0.0  # the state it started in
+    for (t, what), state in zip(marked[1:], changes):
+        first = m.t[np.flatnonzero(m.states == state)[0]]  # its first sample, 5 ms apart
+        assert t <= first < t + 0.0051, what
+    # The platform's angular velocity at the head is its pose's: skew(w) = R^T dR/dt, with dR/dt
+    # by central differences along the pose's rate.
+    engaged = np.flatnonzero(m.states == "engaged")
+    assert np.ptp(m.u[engaged, 3]) > 1e-3  # the doublet pitched the platform
+    h = 1e-6
+    for k in engaged[:: max(1, engaged.size // 20)]:
+        u, ud = m.u[k], m.u_dot[k]
+        dr = (matrix_from_euler((u + h * ud)[3:]) - matrix_from_euler((u - h * ud)[3:])) / (2 * h)
+        skew = matrix_from_euler(u[3:]).T @ dr
+        w = np.array([skew[2, 1], skew[0, 2], skew[1, 0]])
+        np.testing.assert_allclose(m.cues["platform_rate"][k], w, atol=1e-6)
+
+
+def _session_copy(session_run, tmp_path, name):
+    d = tmp_path / name
+    shutil.copytree(session_run, d)
+    return d
+
+
+def test_a_cut_or_broken_session_says_what_it_lacks(session_run, tmp_path):
+    # Killed mid-write: a partial last record and no session.json; shown up to its last whole
+    # tick, the platform from the manifest's --platform, and the page says so.
+    d = _session_copy(session_run, tmp_path, "killed")
+    raw = (d / "commands.bin").read_bytes()
+    whole = len(raw) // COMMAND_BYTES // 2
+    (d / "commands.bin").write_bytes(raw[: whole * COMMAND_BYTES + 100])
+    (d / "session.json").unlink()
+    m = open_run_folder(d).load()
+    assert m.duration == pytest.approx((whole - 1) / 1000)
+    assert m.platform.to_dict() == hp.Platform.preset("prototype").to_dict()
+    assert "did not end cleanly" in m.notes[0] and f"{m.duration:.2f} s" in m.notes[0]
+    # Broken: each says what.
+    cases = {
+        "garbled": (lambda d: _garble(d), r"commands\.bin does not read: command packet 3"),
+        "empty": (lambda d: (d / "commands.bin").write_bytes(b""), r"holds 0 tick"),
+        "gone": (lambda d: (d / "commands.bin").unlink(), r"commands\.bin .* is missing"),
+        "nan": (lambda d: _nan_pose(d, 700), r"pose is not finite at 0\.700 s"),
+        "unknown": (lambda d: _no_platform(d), r"the session's mechanism is unknown"),
+    }
+    for name, (spoil, words) in cases.items():
+        d = _session_copy(session_run, tmp_path, name)
+        spoil(d)
+        with pytest.raises(BrokenRun, match=words):
+            open_run_folder(d).load()
+
+
+def _garble(d):
+    raw = bytearray((d / "commands.bin").read_bytes())
+    raw[3 * COMMAND_BYTES : 3 * COMMAND_BYTES + 4] = b"JUNK"
+    (d / "commands.bin").write_bytes(bytes(raw))
+
+
+def _nan_pose(d, tick):
+    raw = bytearray((d / "commands.bin").read_bytes())
+    struct.pack_into("<d", raw, COMMAND_BYTES * tick + OFFSETS["pose"][0] + 8, float("nan"))
+    (d / "commands.bin").write_bytes(bytes(raw))
+
+
+def _no_platform(d):
+    (d / "session.json").unlink()
+    m = json.loads((d / "manifest.json").read_text())
+    del m["meta"]["parameters"]["platform"]
+    (d / "manifest.json").write_text(json.dumps(m))
 
 
 def test_broken_run_folders_say_what_is_broken(tmp_path, cue_run):

@@ -26,6 +26,7 @@ import pytest
 from fake_motion_computer import FakeMotionComputer, sway
 from PIL import Image
 from playwright.sync_api import sync_playwright
+from recorded_session import record_session
 
 import hexapilot as hp
 from hexapilot import cueing as cu
@@ -92,6 +93,12 @@ def cue_run(tmp_path_factory):
     with contextlib.redirect_stdout(io.StringIO()):
         assert main(["cue", "--csv", str(csv), "--out", str(out), "--no-plots"]) == 0
     return out
+
+
+@pytest.fixture(scope="module")
+def session_run(tmp_path_factory):
+    """A session the motion computer recorded (run here on loopback for a few seconds)."""
+    return record_session(tmp_path_factory.mktemp("serve") / "session")
 
 
 @contextlib.contextmanager
@@ -211,6 +218,36 @@ def test_a_run_folder_is_drawn_two_times_differ_and_it_plays(browser, cue_run):
             p.page.close()
 
 
+def test_a_recorded_session_is_replayed_with_its_states_and_events(browser, session_run):
+    times = ("0.2", "1.6")  # rising from the park pose; engaged, in the doublet
+    with serving(folder=session_run) as url:
+        pages = [Page(browser, url + f"?t={t}") for t in times]
+        for p, t in zip(pages, times):
+            p.wait_text("Legs, use of the nearest limit")
+            p.wait_input(t)
+            p.wait_text(f"at {float(t):.3f} s")  # the state's line, drawn at that time
+            p.settle()
+        a, b = (p.view() for p in pages)
+        for img in (a, b):
+            assert img.std() > 10 and len(np.unique(img.reshape(-1, 3), axis=0)) > 50
+        assert np.mean(np.abs(a - b).sum(axis=2) > 30) > 0.002  # it rose and moved
+        first, later = (p.text() for p in pages)
+        assert "serve: recorded session, mda mode, prototype" in first
+        assert "State engaging at 0.200 s" in first
+        assert "State engaged at 1.600 s · last event at" in later
+        for words in ("Events", "state engaging", "state engaged", "state parking"):
+            assert words in first, words
+        for title in ("specific force at the head", "perceived angular velocity"):
+            assert title in first, title
+        charts = pages[1].page.evaluate(CHART_DATA)
+        assert len(charts) == 4 and all(
+            max(c[0]) == pytest.approx(1.6, abs=0.01) for c in charts.values()
+        )
+        for p in pages:
+            p.assert_clean()
+            p.page.close()
+
+
 def _expected(title: str, t: np.ndarray, platform) -> np.ndarray:
     """What a chart shows at times ``t``: the stand-in's sway at the head (its aircraft 1.2 times
     the platform, perceived through the otolith's gain K for the force and a gain of 1 for the
@@ -292,19 +329,29 @@ def test_a_live_session_shows_what_the_motion_computer_sends_until_it_stops(brow
         p.page.close()
 
 
-def test_what_cannot_be_shown_says_why(browser, cue_run, tmp_path):
+def test_what_cannot_be_shown_says_why(browser, cue_run, session_run, tmp_path):
     tuned = tmp_path / "tuned"
     with RunFolder(tuned, make_meta("tune", 1, {})) as run:
         write_json(run.path("best.json"), {"genes": [1.0, 2.0]})
     broken = tmp_path / "broken"
     shutil.copytree(cue_run, broken)
     (broken / "series.npz").write_bytes(b"PK\x03\x04 cut short")
+    garbled = tmp_path / "garbled_session"
+    shutil.copytree(session_run, garbled)
+    (garbled / "commands.bin").write_bytes(b"HXPC" + bytes(700))  # a version of 0
+    killed = tmp_path / "killed_session"  # cut mid-record, no session.json: shown with a note
+    shutil.copytree(session_run, killed)
+    raw = (killed / "commands.bin").read_bytes()
+    (killed / "commands.bin").write_bytes(raw[: 608 * 1500 + 99])
+    (killed / "session.json").unlink()
     with contextlib.ExitStack() as stack:
         nobody = FakeMotionComputer(answer=False)  # a bound port that never answers
         stack.callback(nobody.sock.close)
         cases = (
             (dict(folder=tuned), "written by `hexapilot tune`, which records no motion"),
             (dict(folder=broken), "this run cannot be shown: series.npz does not read"),
+            (dict(folder=garbled), "this run cannot be shown: commands.bin does not read"),
+            (dict(folder=killed), "the session did not end cleanly"),
             (dict(live=nobody.address), "waiting for the motion computer's telemetry at"),
         )
         pages = [

@@ -208,7 +208,13 @@ def cmd_serve(args) -> int:
     platform = platform_from_arg(args.platform)
     platform_name = args.platform or "prototype"
     settings, actuator = _settings(args), _actuator(args)
-    meta = hio.make_meta("serve", None, {"listen": args.listen, "send": args.send, **settings})
+    # The platform's name in the manifest too: a session killed before its first session.json
+    # still says what it ran (hexapilot view).
+    meta = hio.make_meta(
+        "serve",
+        None,
+        {"listen": args.listen, "send": args.send, "platform": platform_name, **settings},
+    )
 
     def run(out: str) -> int:
         try:

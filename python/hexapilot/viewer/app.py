@@ -14,6 +14,7 @@ and the field is removed.
 
 from __future__ import annotations
 
+import bisect
 import collections
 import contextlib
 import io
@@ -163,6 +164,8 @@ class ReplayView(_Page):
         self.speed_in.on_update(lambda _: setattr(self, "speed", float(self.speed_in.value)))
         self.slider = gui.add_slider("time [s]", 0.0, 1.0, 0.001, 0.0)
         self.slider.on_update(self._on_slider)
+        self.session = gui.add_markdown("", visible=False)  # a recorded session's state
+        self.events = gui.add_markdown("", visible=False)  # and its events
         self._load(None)
         _read_address(gui, self._on_address)
 
@@ -183,7 +186,11 @@ class ReplayView(_Page):
         for h in (self.play, self.speed_in, self.slider):
             h.visible = True
         self.slider.max = motion.duration
+        self.slider.marks = tuple((t, "") for t, _, marked in motion.events if marked) or None
         self.time = min(self.time, motion.duration)
+        self.session.visible = self.events.visible = motion.states is not None
+        if motion.states is not None:
+            self.events.content = _events_text(motion.events)
         self.build(motion.platform, motion.head, motion.reference, motion.thresholds)
         self._dirty = True
 
@@ -252,12 +259,36 @@ class ReplayView(_Page):
         i = m.index(self.time)
         self._frame += 1
         with self.client.atomic():
-            self.show(
-                m.u[i], m.u_dot[i], m.tau[i], text=not self.playing or self._frame % TEXT_EVERY == 0
-            )
+            text = not self.playing or self._frame % TEXT_EVERY == 0
+            self.show(m.u[i], m.u_dot[i], m.tau[i], text=text)
+            if text and m.states is not None:
+                self.session.content = _session_text(m, i)
             w = window(m.t, self.time)
             self.charts.update(m.t[w], {k: m.cues[k][w] for k in HEAD_SERIES})
             self.slider.value = round(self.time, 3)
+
+
+#: The most events a recorded session's page lists.
+MAX_EVENTS = 40
+
+
+def _events_text(events: list) -> str:
+    """A recorded session's events, listed with their times."""
+    if not events:
+        return "**Events**: none recorded"
+    lines = [f"{t:.3f} s: {_escape(what)}" for t, what, _ in events[:MAX_EVENTS]]
+    more = f"  \n... and {len(events) - MAX_EVENTS} more" if len(events) > MAX_EVENTS else ""
+    return "**Events** (state and fault marked on the time slider)  \n" + "  \n".join(lines) + more
+
+
+def _session_text(m: Motion, i: int) -> str:
+    """The motion computer's state at sample ``i`` of a session, and the last event by then."""
+    t = m.t[i]
+    k = bisect.bisect_right([e[0] for e in m.events], t + 1e-9)
+    last = (
+        f" · last event at {m.events[k - 1][0]:.3f} s: {_escape(m.events[k - 1][1])}" if k else ""
+    )
+    return f"**State** {_escape(m.states[i])} at {t:.3f} s{last}"
 
 
 def _read_address(gui, on_address: Callable[[str], None]) -> None:

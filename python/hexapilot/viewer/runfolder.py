@@ -11,6 +11,12 @@ A run folder is one with ``manifest.json`` (:class:`hexapilot.io.RunFolder`); it
   pose, and the commanded pose's stands where a cue run has the aircraft's.
 - ``reproduce``: one run per ``series/NAME.npz`` (``path1_ctc`` ... ``twist_ctc``), each on
   its scenario's plant, shown as the simulate runs are.
+- ``serve``: the motion computer's recorded session (docs/online.md, "The recorded session",
+  read by :func:`hexapilot.online.session.read_session`): every tick's command carries the
+  achieved pose, its rate, the torques and the motion at the head (aircraft and platform, both
+  perceived) as the computer computed them; the platform is the one session.json records (or
+  the run's ``--platform``), the state and the events (state transitions, faults, envelope
+  limiting, the watchdog) are its own.
 
 Any other command's folder holds no motion; a folder whose files are missing or do not read
 is broken. Both come back as a :class:`Replay` with a ``message`` that says which and why, so
@@ -27,9 +33,11 @@ from pathlib import Path
 
 import numpy as np
 
-from hexapilot._core import Platform
+from hexapilot._core import FAULT_CAUSES, MOTION_STATES, Platform
 from hexapilot.cueing.head import DEFAULT_HEAD, head_motion
 from hexapilot.cueing.perception import THRESHOLDS, perceive
+from hexapilot.online.computer import session_platform
+from hexapilot.online.session import COMMANDS_FILE, read_session
 from hexapilot.online.telemetry import HEAD_SERIES
 
 __all__ = [
@@ -40,8 +48,13 @@ __all__ = [
     "open_run_folder",
 ]
 
-#: The commands whose run folders carry a motion.
-MOTION_COMMANDS = ("cue", "simulate", "animate", "reproduce")
+#: The commands whose run folders carry a motion (``serve``: a recorded session).
+MOTION_COMMANDS = ("cue", "simulate", "animate", "reproduce", "serve")
+#: A recorded session's ticks are kept at most this often [Hz] (a 1 kHz session: every 5th
+#: tick and its last): finer than a page's frames (30 Hz) and a chart's points (100 in 8 s).
+SESSION_HZ = 200.0
+#: The events of a session marked on the time slider (the others are listed only).
+MARKED_EVENTS = ("state", "fault")
 
 
 class NotARunFolder(ValueError):
@@ -81,6 +94,11 @@ class Motion:
         Perception thresholds (force x, y, z [m/s^2], roll, pitch, yaw [rad/s]).
     notes : list of str
         What the page should say beside the motion (a failed run's status, ...).
+    states : ndarray of str (N,), optional
+        The motion computer's state at each sample, with its fault (a recorded session).
+    events : list of (float, str, bool)
+        Time [s], what happened, and whether it is marked on the time slider (a recorded
+        session's events.jsonl).
     """
 
     title: str
@@ -95,6 +113,8 @@ class Motion:
     reference: str = "aircraft"
     thresholds: np.ndarray = field(default_factory=lambda: THRESHOLDS.copy())
     notes: list = field(default_factory=list)
+    states: np.ndarray | None = None
+    events: list = field(default_factory=list)
 
     @property
     def duration(self) -> float:
@@ -286,6 +306,105 @@ def _status_notes(folder: Path) -> list:
     return [f"the run ended with status {d.get('status')}: {d.get('message', '')}".rstrip(": ")]
 
 
+def _event_text(e: dict) -> str:
+    """One events.jsonl record in words."""
+    kind = e.get("event", "?")
+    if kind == "state":
+        return f"state {e.get('state')}" + (f" (fault: {e['fault']})" if e.get("fault") else "")
+    if kind == "fault":
+        where = f", {e['limit']} of leg {e.get('leg', '?'):g}" if "limit" in e else ""
+        return f"fault: {e.get('cause')}{where}"
+    if kind == "limit_begin":
+        return f"envelope limiting: {e.get('limit')} of leg {e.get('leg')}"
+    if kind == "limit_end":
+        return f"envelope limiting ends (after {e.get('ticks', 0):g} ticks)"
+    if kind == "host_lost":
+        return f"host lost (newest sample {e.get('age_s', 0):.2f} s old): fading to neutral"
+    if kind == "host_back":
+        return "host back"
+    if kind == "request":
+        return f"host asks: {e.get('command')}"
+    if kind == "realtime":
+        return f"real time: SCHED_FIFO {e.get('sched_fifo')}, mlockall {e.get('mlockall')}"
+    if kind == "adapter_error":
+        return "hardware adapter error"
+    return str(kind)
+
+
+def _session_platform(summary: dict, meta: dict, folder: Path) -> Platform:
+    """The platform session.json records; else the run's ``--platform`` (the manifest's)."""
+    try:
+        platform = session_platform(summary)
+    except (ValueError, TypeError, KeyError) as exc:
+        raise BrokenRun(f"session.json's platform does not read: {exc}") from None
+    if platform is not None:
+        return platform
+    if (meta.get("parameters") or {}).get("platform"):
+        return _platform_of_cue(meta, folder)
+    raise BrokenRun(
+        "session.json is missing or names no platform, and the manifest gives no --platform: "
+        "the session's mechanism is unknown"
+    )
+
+
+def _session_motion(folder: Path, meta: dict) -> Motion:
+    """A recorded session's motion, every tick's command kept at most :data:`SESSION_HZ`."""
+    if not (folder / COMMANDS_FILE).is_file():
+        raise BrokenRun(f"{COMMANDS_FILE} (the session's commands, one a tick) is missing")
+    try:
+        s = read_session(folder)
+    except (OSError, ValueError) as exc:
+        raise BrokenRun(f"{COMMANDS_FILE} does not read: {exc}") from None
+    n = len(s.commands)
+    if n < 2:
+        raise BrokenRun(f"{COMMANDS_FILE} holds {n} tick(s); a motion needs two or more")
+    stride = max(1, round(s.rate_hz / SESSION_HZ))
+    rows = s.commands[np.unique(np.append(np.arange(0, n, stride), n - 1))]
+    t = np.asarray(rows["time"], dtype=float)
+    if not np.all(np.diff(t) > 0):
+        raise BrokenRun(f"{COMMANDS_FILE}: the ticks' times are not increasing")
+    keys = ("pose", "pose_rate", "pose_command", "torque", *HEAD_SERIES)
+    arrays = {k: np.array(rows[k], dtype=float) for k in keys}
+    for k, a in arrays.items():
+        bad = np.flatnonzero(~np.all(np.isfinite(a), axis=1))
+        if bad.size:
+            raise BrokenRun(f"{COMMANDS_FILE}: {k} is not finite at {t[bad[0]]:.3f} s")
+    platform = _session_platform(s.summary, meta, folder)
+    settings = s.summary.get("settings") or {}
+    names = np.array(MOTION_STATES, dtype=object)[rows["state"]]
+    faults = rows["fault"]
+    states = np.array(
+        [f"{x} ({FAULT_CAUSES[f]})" if f else x for x, f in zip(names, faults)], dtype=object
+    )
+    events = [
+        (float(e.get("time", 0.0)), _event_text(e), e.get("event") in MARKED_EVENTS)
+        for e in s.events
+    ]
+    notes = []
+    if not s.complete:
+        notes.append(
+            f"the session did not end cleanly (session.json does not say complete: killed, or "
+            f"still recording); shown up to its last tick, {t[-1]:.2f} s"
+        )
+    return Motion(
+        title=f"serve: recorded session, {settings.get('mode', 'mda')} mode, "
+        f"{settings.get('platform_name') or (meta.get('parameters') or {}).get('platform') or 'platform'}"
+        f", {n} ticks at {s.rate_hz:g} Hz",
+        platform=platform,
+        t=t,
+        u=arrays["pose"],
+        u_dot=arrays["pose_rate"],
+        u_d=arrays["pose_command"],
+        tau=arrays["torque"],
+        head=np.asarray(settings.get("head") or DEFAULT_HEAD, dtype=float),
+        cues={k: arrays[k] for k in HEAD_SERIES},
+        reference="aircraft",
+        notes=notes,
+        states=states,
+        events=events,
+    )
+
+
 def _simulate_runs(folder: Path, meta: dict) -> dict[str, Callable[[], Motion]]:
     params = meta.get("parameters") or {}
     title = f"{meta.get('command')}: scenario {params.get('scenario', '?')}, {params.get('controller', '?')}"
@@ -352,16 +471,6 @@ def open_run_folder(path: str | Path) -> Replay:
     meta = m.get("meta") if isinstance(m.get("meta"), dict) else {}
     command = meta.get("command")
     status = str(m.get("status", "unknown"))
-    if command == "serve":  # the motion computer's recorded session (docs/online.md)
-        return Replay(
-            folder,
-            command,
-            {},
-            "this is a session the motion computer recorded (`hexapilot serve --out`); the "
-            "viewer does not replay recorded sessions yet: follow a running one with "
-            "`hexapilot view --live HOST:PORT`",
-            status,
-        )
     if command not in MOTION_COMMANDS:
         return Replay(
             folder,
@@ -373,6 +482,8 @@ def open_run_folder(path: str | Path) -> Replay:
         )
     if command == "cue":
         runs = {"run": lambda: _cue_motion(folder, meta)}
+    elif command == "serve":
+        runs = {"session": lambda: _session_motion(folder, meta)}
     elif command == "reproduce":
         runs = _reproduce_runs(folder)
         if not runs:
