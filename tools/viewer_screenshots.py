@@ -1,11 +1,13 @@
 """The screenshots of docs/viewer.md and the README: `hexapilot view` on a cue run (the F-16
-doublet flown in JSBSim, at t = 3.5 s) and on a live session (the tests' stand-in motion
-computer), in headless Chromium on SwiftShader.
+doublet flown in JSBSim, at t = 3.5 s), on a live session (the tests' stand-in motion
+computer) and on a session the motion computer recorded (run on loopback for a few seconds
+with the doublet sent to it, as the tests record one; at t = 2.2 s), in headless Chromium on
+SwiftShader.
 
-    python tools/viewer_screenshots.py [--out docs]
+    python tools/viewer_screenshots.py [--out docs] [--only replay,live,session]
 
-Writes viewer_replay.png and viewer_live.png. Takes a minute or two (JSBSim, the cue run, and
-each page's first render in the software renderer).
+Writes viewer_replay.png, viewer_live.png and viewer_session.png. Takes a minute or two
+(JSBSim, the cue run, and each page's first render in the software renderer).
 """
 
 from __future__ import annotations
@@ -64,27 +66,41 @@ def shoot(browser, url: str, wait_for: str, out: Path) -> None:
 def main() -> int:
     from fake_motion_computer import FakeMotionComputer
     from playwright.sync_api import sync_playwright
+    from recorded_session import record_session
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default=str(ROOT / "docs"), help="the folder to write into")
-    out = Path(ap.parse_args().out)
+    ap.add_argument(
+        "--only", default="replay,live,session", help="the views to shoot, comma-separated"
+    )
+    args = ap.parse_args()
+    out, only = Path(args.out), set(args.only.split(","))
     with tempfile.TemporaryDirectory() as tmp, sync_playwright() as pw:
-        run = Path(tmp) / "f16_doublet"
-        subprocess.run(
-            ["hexapilot", "cue", "--aircraft", "f16", "--no-plots", "--out", str(run)],
-            check=True,
-            stdout=subprocess.DEVNULL,
-        )
         browser = pw.chromium.launch(executable_path="/usr/bin/chromium", args=FLAGS)
-        proc, url = view(str(run))
-        try:
-            shoot(browser, url + "?t=3.5", "Legs, use", out / "viewer_replay.png")
-        finally:
-            proc.terminate()
-        with FakeMotionComputer(duration=300.0) as server:
-            proc, url = view("--live", f"{server.address[0]}:{server.address[1]}")
+        if "replay" in only:
+            run = Path(tmp) / "f16_doublet"
+            subprocess.run(
+                ["hexapilot", "cue", "--aircraft", "f16", "--no-plots", "--out", str(run)],
+                check=True,
+                stdout=subprocess.DEVNULL,
+            )
+            proc, url = view(str(run))
             try:
-                shoot(browser, url, "State engaged", out / "viewer_live.png")
+                shoot(browser, url + "?t=3.5", "Legs, use", out / "viewer_replay.png")
+            finally:
+                proc.terminate()
+        if "live" in only:
+            with FakeMotionComputer(duration=300.0) as server:
+                proc, url = view("--live", f"{server.address[0]}:{server.address[1]}")
+                try:
+                    shoot(browser, url, "State engaged", out / "viewer_live.png")
+                finally:
+                    proc.terminate()
+        if "session" in only:
+            session = record_session(Path(tmp) / "session", seconds=4.0)
+            proc, url = view(str(session))
+            try:
+                shoot(browser, url + "?t=2.2", "State engaged at", out / "viewer_session.png")
             finally:
                 proc.terminate()
         browser.close()

@@ -1,5 +1,6 @@
 """The viewer without a browser: run folders read back (against the files the commands wrote
-and closed forms), refused or explained when they hold no motion, the legs' use of their limits
+and closed forms), a session the motion computer recorded (against its commands read here with struct, its
+rates against its poses), cut and broken sessions, refused or explained when they hold no motion, the legs' use of their limits
 against the limits themselves, the colours, the charts' window, and `hexapilot view`'s bad
 input (exit 2)."""
 

@@ -1,10 +1,11 @@
 """`hexapilot view` in a real browser: Debian's Chromium driven by Playwright, WebGL on
 SwiftShader, one browser for the module. The page loads without console errors and fetches
 nothing but from the viewer; the platform is drawn (a screenshot is not blank; two ?t= times
-differ) and plays; a live session's charts keep being redrawn with the values the motion
+differ) and plays; a session the motion computer recorded (run here on loopback) is replayed
+with its states and events; a live session's charts keep being redrawn with the values the motion
 computer sent (checked against the stand-in's motion computed here), its counters agree with
 each other, and the page says so when the stream stops; a run folder without motion, a broken
-one and a live address with nothing behind it say what is wrong.
+one, a broken or killed session and a live address with nothing behind it say what is wrong.
 
 What is asserted does not depend on how fast the machine is: the live page must be redrawn
 again and again with newer data, not at a rate (a software renderer on a loaded machine draws

@@ -31,8 +31,8 @@ def register(sub) -> None:
         description="Serve a page (on 127.0.0.1 unless --bind says otherwise) with the "
         "platform in 3-D, each leg coloured by its use of the limits, and strip charts of the "
         "motion at the pilot's head, the aircraft's and the platform's, both perceived, with "
-        "the thresholds. RUN_FOLDER (written by cue, simulate, animate or reproduce) is "
-        "replayed with play, pause, speed and a time slider; the page's address takes "
+        "the thresholds. RUN_FOLDER (written by cue, simulate, animate or reproduce, or a "
+        "session serve --out recorded) is replayed with play, pause, speed and a time slider; the page's address takes "
         "?t=SECONDS (and &run=NAME for reproduce's runs). --live follows the motion "
         "computer's telemetry (docs/online.md). Exit code 2 for a port in use, a folder that "
         "is not a run folder, or a live address that does not answer within --wait.",

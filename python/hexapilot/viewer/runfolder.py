@@ -325,7 +325,11 @@ def _event_text(e: dict) -> str:
     if kind == "request":
         return f"host asks: {e.get('command')}"
     if kind == "realtime":
-        return f"real time: SCHED_FIFO {e.get('sched_fifo')}, mlockall {e.get('mlockall')}"
+        yes = {True: "yes", False: "no"}
+        return (
+            f"real time: SCHED_FIFO {yes.get(e.get('sched_fifo'), '?')}, "
+            f"mlockall {yes.get(e.get('mlockall'), '?')}"
+        )
     if kind == "adapter_error":
         return "hardware adapter error"
     return str(kind)
