@@ -3,13 +3,15 @@ browsers connected, the live charts' redraw rate and the 3-D view's frame rate m
 page (headless Chromium on SwiftShader, loopback), and the motion computer's tick p99 with
 three telemetry viewers against none in the same run.
 
-    python bench/bench_viewer.py [--seconds 20]          # against the stand-in telemetry
+    python bench/bench_viewer.py [--seconds 20] [--viewport 1000x640]  # the stand-in telemetry
     python bench/bench_viewer.py --serve [--seconds 60]  # tick p99, 0 then 3 viewers
 
 The first form runs the stand-in server of tests/python/fake_motion_computer.py (30 Hz) and
 one viewer process, then over ``--seconds`` each: the viewer's CPU (user + system, from /proc)
 with no browser; one page, counting in the page each chart's redraws (uPlot clears its canvas
-once per redraw) and the 3-D view's renders (three.js's ``renderer.info.render.frame``); three
+once per redraw), the 3-D view's renders (three.js's ``renderer.info.render.frame``) and the
+page's animation frames (``requestAnimationFrame``: viser applies the server's messages once a
+frame, so no chart is redrawn more often); three
 pages, the viewer's and the browsers' CPU and each page's chart rate. Figures are printed with
 the load average and the number of cores (a software renderer's rate is the CPU the load leaves
 it); nothing is written.
@@ -45,7 +47,7 @@ FLAGS = [
     "--disable-accelerated-2d-canvas",
     "--disable-gpu-rasterization",
 ]
-VIEWPORT = {"width": 1000, "height": 640}
+VIEWPORT = {"width": 1000, "height": 640}  # the browser tests' (--viewport to change it)
 # Counts each uPlot canvas's redraws in the page (as the browser tests do).
 COUNT_CHART_DRAWS = """
 window.__chartDraws = new Map();
@@ -57,11 +59,14 @@ CanvasRenderingContext2D.prototype.clearRect = function (...args) {
   }
   return clear.apply(this, args);
 };
+window.__frames = 0;
+(function frame() { window.__frames++; requestAnimationFrame(frame); })();
 """
-# The page's counts now: each chart's redraws, the 3-D renders, the page's clock [ms].
+# The page's counts now: each chart's redraws, the 3-D renders, the page's clock [ms], its
+# animation frames (viser applies the server's messages once per animation frame).
 COUNTS = """() => [Array.from(window.__chartDraws.values()),
   ((window.__viserTestpoints || {}).rendererInfo || {render: {frame: 0}}).render.frame,
-  performance.now()]"""
+  performance.now(), window.__frames]"""
 
 
 def cpu_seconds(pids) -> float:
@@ -118,17 +123,17 @@ def open_pages(pw, url: str, n: int):
     return browser, pages
 
 
-def page_rates(pages, seconds: float) -> list[tuple[float, float, float]]:
-    """Each page's slowest and fastest chart's redraws per second and its 3-D renders per
-    second over ``seconds``."""
+def page_rates(pages, seconds: float) -> list[tuple[float, float, float, float]]:
+    """Each page's slowest and fastest chart's redraws per second, its 3-D renders and its
+    animation frames per second over ``seconds``."""
     c0 = [p.evaluate(COUNTS) for p in pages]
     time.sleep(seconds)
     out = []
-    for p, (d0, f0, t0) in zip(pages, c0):
-        d1, f1, t1 = p.evaluate(COUNTS)
+    for p, (d0, f0, t0, a0) in zip(pages, c0):
+        d1, f1, t1, a1 = p.evaluate(COUNTS)
         dt = (t1 - t0) / 1000.0
         rates = [(b - a) / dt for a, b in zip(d0, d1)]
-        out.append((min(rates), max(rates), (f1 - f0) / dt))
+        out.append((min(rates), max(rates), (f1 - f0) / dt, (a1 - a0) / dt))
     return out
 
 
@@ -177,7 +182,8 @@ def viewer_cpu(seconds: float) -> None:
     print(f"  the viewer's CPU, no browser:     {100 * idle:6.1f} % of a core")
     print(
         f"  one page: charts redrawn {one[0]:.1f} to {one[1]:.1f} times a second, "
-        f"3-D view rendered {one[2]:.1f} times a second"
+        f"3-D view rendered {one[2]:.1f} times a second, {one[3]:.1f} animation frames a second "
+        f"(viewport {VIEWPORT['width']}x{VIEWPORT['height']})"
     )
     print(
         f"  the viewer's CPU, three pages:   {100 * three:6.1f} % of a core "
@@ -186,7 +192,7 @@ def viewer_cpu(seconds: float) -> None:
     print(
         f"  the three pages themselves (Chromium, SwiftShader): {100 * browsers:6.1f} % of a core"
     )
-    for i, (lo, hi, fr) in enumerate(three_pages):
+    for i, (lo, hi, fr, _) in enumerate(three_pages):
         print(f"  three pages, page {i + 1}: charts {lo:.1f} to {hi:.1f} /s, 3-D view {fr:.1f} /s")
 
 
@@ -250,7 +256,12 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seconds", type=float, default=20.0, help="each phase's length [s]")
     ap.add_argument("--serve", action="store_true", help="the motion computer's tick p99")
+    ap.add_argument(
+        "--viewport", default="1000x640", metavar="WxH", help="the pages' size (default 1000x640)"
+    )
     a = ap.parse_args()
+    width, height = (int(x) for x in a.viewport.lower().split("x"))
+    VIEWPORT.update(width=width, height=height)
     if a.serve:
         return serve_p99(a.seconds)
     viewer_cpu(a.seconds)

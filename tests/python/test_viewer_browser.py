@@ -7,9 +7,9 @@ computer sent (checked against the stand-in's motion computed here), its counter
 each other, and the page says so when the stream stops; a run folder without motion, a broken
 one, a broken or killed session and a live address with nothing behind it say what is wrong.
 
-What is asserted does not depend on how fast the machine is: the live page must be redrawn
-again and again with newer data, not at a rate (a software renderer on a loaded machine draws
-a few frames a second; the rate is measured by bench/bench_viewer.py, docs/viewer.md). The
+The live page's charts must be redrawn at 20 Hz or more, counted and timed in the page over
+5 s (the best of three windows: the machine is shared), and again and again with newer data;
+bench/bench_viewer.py measures the rates with the load beside them (docs/viewer.md). The
 viewers run in this process (the command's exit codes are test_viewer.py's)."""
 
 from __future__ import annotations
@@ -54,6 +54,12 @@ PANEL_X = 560  # the 3-D view is left of the control panel at this viewport
 LOAD_S = 90.0  # the longest wait for anything of a page (its first render) on a loaded machine
 #: A live page must redraw every chart this many times with newer data (within LOAD_S).
 REDRAWS = 5
+#: The issue's live chart rate [Hz], measured in the page over RATE_WINDOW_S, in the best of
+#: RATE_WINDOWS consecutive windows (the machine is shared: a window in which other work takes
+#: the CPU measures that work, not the viewer).
+LIVE_HZ = 20.0
+RATE_WINDOW_S = 5.0
+RATE_WINDOWS = 3
 
 # Counts each uPlot canvas's redraws (uPlot clears its canvas once per redraw).
 COUNT_CHART_DRAWS = """
@@ -175,6 +181,15 @@ class Page:
 
     def draws(self) -> list[int]:
         return self.page.evaluate("() => Array.from(window.__chartDraws.values())")
+
+    def chart_rate(self, seconds: float) -> float:
+        """The slowest chart's redraws per second over ``seconds``, counted and timed in the
+        page (its own clock)."""
+        js = "() => [Array.from(window.__chartDraws.values()), performance.now()]"
+        d0, t0 = self.page.evaluate(js)
+        time.sleep(seconds)
+        d1, t1 = self.page.evaluate(js)
+        return min(b - a for a, b in zip(d0, d1)) / ((t1 - t0) / 1000.0)
 
     def charts(self) -> dict[str, np.ndarray]:
         return {k: np.array(v) for k, v in self.page.evaluate(CHART_DATA).items()}
@@ -298,6 +313,11 @@ def test_a_live_session_shows_what_the_motion_computer_sends_until_it_stops(brow
             "([n, k]) => Array.from(window.__chartDraws.values()).every((d, i) => d >= n[i] + k)",
             [before, REDRAWS],
         )
+        # At the issue's rate: every chart redrawn LIVE_HZ times a second or more.
+        rates = []
+        while len(rates) < RATE_WINDOWS and (not rates or max(rates) < LIVE_HZ):
+            rates.append(p.chart_rate(RATE_WINDOW_S))
+        assert max(rates) >= LIVE_HZ, rates
         later = p.charts()
         for title, data in later.items():
             assert data[0][-1] > shown[title][0][-1], title  # newer samples

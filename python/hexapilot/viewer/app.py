@@ -90,6 +90,10 @@ class _Page:
     def __init__(self, gui, scene, header: str):
         self.gui, self.scene = gui, scene
         gui.configure_theme(control_width="large", show_logo=False, show_share_button=False)
+        # The panel docked at the right, beside the 3-D view rather than over it: the view's
+        # canvas is 0.6 times the pixels, and a software renderer's frame is bound by its
+        # pixels (docs/viewer.md, "How fast a page draws").
+        gui.main_panel.dock_right()
         gui.add_markdown(header)
         self.message = gui.add_markdown("", visible=False)
         self.drawing: PlatformDrawing | None = None
