@@ -1,14 +1,15 @@
 """`hexapilot view` in a real browser: Debian's Chromium driven by Playwright, WebGL on
 SwiftShader, one browser for the module. The page loads without console errors and fetches
 nothing but from the viewer; the platform is drawn (a screenshot is not blank; two ?t= times
-differ) and plays; a live session's charts keep being redrawn with the values the motion
+differ) and plays; a session the motion computer recorded (run here on loopback) is replayed
+with its states and events; a live session's charts keep being redrawn with the values the motion
 computer sent (checked against the stand-in's motion computed here), its counters agree with
 each other, and the page says so when the stream stops; a run folder without motion, a broken
-one and a live address with nothing behind it say what is wrong.
+one, a broken or killed session and a live address with nothing behind it say what is wrong.
 
-What is asserted does not depend on how fast the machine is: the live page must be redrawn
-again and again with newer data, not at a rate (a software renderer on a loaded machine draws
-a few frames a second; the rate is measured by bench/bench_viewer.py, docs/viewer.md). The
+The live page's charts must be redrawn at 20 Hz or more, counted and timed in the page over
+5 s (the best of three windows: the machine is shared), and again and again with newer data;
+bench/bench_viewer.py measures the rates with the load beside them (docs/viewer.md). The
 viewers run in this process (the command's exit codes are test_viewer.py's)."""
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import pytest
 from fake_motion_computer import FakeMotionComputer, sway
 from PIL import Image
 from playwright.sync_api import sync_playwright
+from recorded_session import record_session
 
 import hexapilot as hp
 from hexapilot import cueing as cu
@@ -52,6 +54,12 @@ PANEL_X = 560  # the 3-D view is left of the control panel at this viewport
 LOAD_S = 90.0  # the longest wait for anything of a page (its first render) on a loaded machine
 #: A live page must redraw every chart this many times with newer data (within LOAD_S).
 REDRAWS = 5
+#: The issue's live chart rate [Hz], measured in the page over RATE_WINDOW_S, in the best of
+#: RATE_WINDOWS consecutive windows (the machine is shared: a window in which other work takes
+#: the CPU measures that work, not the viewer).
+LIVE_HZ = 20.0
+RATE_WINDOW_S = 5.0
+RATE_WINDOWS = 3
 
 # Counts each uPlot canvas's redraws (uPlot clears its canvas once per redraw).
 COUNT_CHART_DRAWS = """
@@ -92,6 +100,12 @@ def cue_run(tmp_path_factory):
     with contextlib.redirect_stdout(io.StringIO()):
         assert main(["cue", "--csv", str(csv), "--out", str(out), "--no-plots"]) == 0
     return out
+
+
+@pytest.fixture(scope="module")
+def session_run(tmp_path_factory):
+    """A session the motion computer recorded (run here on loopback for a few seconds)."""
+    return record_session(tmp_path_factory.mktemp("serve") / "session")
 
 
 @contextlib.contextmanager
@@ -168,6 +182,15 @@ class Page:
     def draws(self) -> list[int]:
         return self.page.evaluate("() => Array.from(window.__chartDraws.values())")
 
+    def chart_rate(self, seconds: float) -> float:
+        """The slowest chart's redraws per second over ``seconds``, counted and timed in the
+        page (its own clock)."""
+        js = "() => [Array.from(window.__chartDraws.values()), performance.now()]"
+        d0, t0 = self.page.evaluate(js)
+        time.sleep(seconds)
+        d1, t1 = self.page.evaluate(js)
+        return min(b - a for a, b in zip(d0, d1)) / ((t1 - t0) / 1000.0)
+
     def charts(self) -> dict[str, np.ndarray]:
         return {k: np.array(v) for k, v in self.page.evaluate(CHART_DATA).items()}
 
@@ -206,6 +229,36 @@ def test_a_run_folder_is_drawn_two_times_differ_and_it_plays(browser, cue_run):
         paused = p.slider()
         time.sleep(0.5)
         assert p.slider() == paused and 0.8 <= paused < 5.0
+        for p in pages:
+            p.assert_clean()
+            p.page.close()
+
+
+def test_a_recorded_session_is_replayed_with_its_states_and_events(browser, session_run):
+    times = ("0.2", "1.6")  # rising from the park pose; engaged, in the doublet
+    with serving(folder=session_run) as url:
+        pages = [Page(browser, url + f"?t={t}") for t in times]
+        for p, t in zip(pages, times):
+            p.wait_text("Legs, use of the nearest limit")
+            p.wait_input(t)
+            p.wait_text(f"at {float(t):.3f} s")  # the state's line, drawn at that time
+            p.settle()
+        a, b = (p.view() for p in pages)
+        for img in (a, b):
+            assert img.std() > 10 and len(np.unique(img.reshape(-1, 3), axis=0)) > 50
+        assert np.mean(np.abs(a - b).sum(axis=2) > 30) > 0.002  # it rose and moved
+        first, later = (p.text() for p in pages)
+        assert "serve: recorded session, mda mode, prototype" in first
+        assert "State engaging at 0.200 s" in first
+        assert "State engaged at 1.600 s · last event at" in later
+        for words in ("Events", "state engaging", "state engaged", "state parking"):
+            assert words in first, words
+        for title in ("specific force at the head", "perceived angular velocity"):
+            assert title in first, title
+        charts = pages[1].page.evaluate(CHART_DATA)
+        assert len(charts) == 4 and all(
+            max(c[0]) == pytest.approx(1.6, abs=0.01) for c in charts.values()
+        )
         for p in pages:
             p.assert_clean()
             p.page.close()
@@ -260,6 +313,11 @@ def test_a_live_session_shows_what_the_motion_computer_sends_until_it_stops(brow
             "([n, k]) => Array.from(window.__chartDraws.values()).every((d, i) => d >= n[i] + k)",
             [before, REDRAWS],
         )
+        # At the issue's rate: every chart redrawn LIVE_HZ times a second or more.
+        rates = []
+        while len(rates) < RATE_WINDOWS and (not rates or max(rates) < LIVE_HZ):
+            rates.append(p.chart_rate(RATE_WINDOW_S))
+        assert max(rates) >= LIVE_HZ, rates
         later = p.charts()
         for title, data in later.items():
             assert data[0][-1] > shown[title][0][-1], title  # newer samples
@@ -292,19 +350,29 @@ def test_a_live_session_shows_what_the_motion_computer_sends_until_it_stops(brow
         p.page.close()
 
 
-def test_what_cannot_be_shown_says_why(browser, cue_run, tmp_path):
+def test_what_cannot_be_shown_says_why(browser, cue_run, session_run, tmp_path):
     tuned = tmp_path / "tuned"
     with RunFolder(tuned, make_meta("tune", 1, {})) as run:
         write_json(run.path("best.json"), {"genes": [1.0, 2.0]})
     broken = tmp_path / "broken"
     shutil.copytree(cue_run, broken)
     (broken / "series.npz").write_bytes(b"PK\x03\x04 cut short")
+    garbled = tmp_path / "garbled_session"
+    shutil.copytree(session_run, garbled)
+    (garbled / "commands.bin").write_bytes(b"HXPC" + bytes(700))  # a version of 0
+    killed = tmp_path / "killed_session"  # cut mid-record, no session.json: shown with a note
+    shutil.copytree(session_run, killed)
+    raw = (killed / "commands.bin").read_bytes()
+    (killed / "commands.bin").write_bytes(raw[: 608 * 1500 + 99])
+    (killed / "session.json").unlink()
     with contextlib.ExitStack() as stack:
         nobody = FakeMotionComputer(answer=False)  # a bound port that never answers
         stack.callback(nobody.sock.close)
         cases = (
             (dict(folder=tuned), "written by `hexapilot tune`, which records no motion"),
             (dict(folder=broken), "this run cannot be shown: series.npz does not read"),
+            (dict(folder=garbled), "this run cannot be shown: commands.bin does not read"),
+            (dict(folder=killed), "the session did not end cleanly"),
             (dict(live=nobody.address), "waiting for the motion computer's telemetry at"),
         )
         pages = [
