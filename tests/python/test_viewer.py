@@ -436,3 +436,10 @@ def test_view_of_a_run_without_motion_says_so_and_exits_2(tmp_path, capsys):
     captured = capsys.readouterr()
     assert "serving http://127.0.0.1:" in captured.out
     assert "written by `hexapilot tune`, which records no motion" in captured.err
+
+
+def test_a_washout_failure_event_reads_in_words():
+    from hexapilot.viewer.runfolder import _event_text
+
+    text = _event_text({"event": "washout_failure", "reason": "late", "failures": 1})
+    assert text.startswith("washout failure (late)")

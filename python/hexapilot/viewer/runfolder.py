@@ -332,6 +332,8 @@ def _event_text(e: dict) -> str:
         )
     if kind == "adapter_error":
         return "hardware adapter error"
+    if kind == "washout_failure":
+        return f"washout failure ({e.get('reason')}): back to neutral, then cueing again"
     return str(kind)
 
 
