@@ -19,6 +19,30 @@ option(HEXAPILOT_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
+# proxsuite (ProxQP, header-only on Eigen) for the model-predictive washout, used inside
+# cpp/src/mpc.cpp only (no public header includes it). Its PyPI wheel ships the headers and the
+# CMake package under site-packages/cmeel.prefix: pyproject.toml lists it in the build
+# requirements, and here the Python environment's prefix is searched (or give one in
+# CMAKE_PREFIX_PATH). Its package also asks for cereal, for serialisation the dense solver does not
+# use: an empty target stands in when cereal is not installed.
+if(NOT proxsuite_DIR)
+  find_package(Python COMPONENTS Interpreter QUIET)
+  if(Python_EXECUTABLE)
+    execute_process(
+      COMMAND "${Python_EXECUTABLE}" -c
+              "import os, sys; print(next((os.path.join(p, 'cmeel.prefix') for p in sys.path if os.path.isdir(os.path.join(p, 'cmeel.prefix', 'lib', 'cmake', 'proxsuite'))), ''))"
+      OUTPUT_VARIABLE HEXAPILOT_CMEEL_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE)
+    if(HEXAPILOT_CMEEL_PREFIX)
+      list(APPEND CMAKE_PREFIX_PATH "${HEXAPILOT_CMEEL_PREFIX}")
+    endif()
+  endif()
+endif()
+find_package(cereal CONFIG QUIET)
+if(NOT TARGET cereal::cereal)
+  add_library(cereal::cereal INTERFACE IMPORTED)
+endif()
+find_package(proxsuite 0.8 CONFIG REQUIRED COMPONENTS proxsuite)
+
 # The core: Eigen and the standard library only, no Python.
 add_library(hexapilot_core STATIC
   cpp/src/params.cpp
@@ -33,13 +57,14 @@ add_library(hexapilot_core STATIC
   cpp/src/lanes.cpp
   cpp/src/washout.cpp
   cpp/src/vestibular.cpp
-  cpp/src/cueing.cpp)
+  cpp/src/cueing.cpp
+  cpp/src/mpc.cpp)
 # The cueing stages after the platform round every operation as the NumPy and SciPy reference
 # does (tests/reference/cueing_reference.py): no fused multiply-adds there, so the vestibular
 # filters' slow poles do not accumulate a difference and the compensated sums stay exact.
 set_source_files_properties(cpp/src/vestibular.cpp cpp/src/cueing.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_include_directories(hexapilot_core PUBLIC cpp/include)
-target_link_libraries(hexapilot_core PUBLIC Eigen3::Eigen Threads::Threads)
+target_link_libraries(hexapilot_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE proxsuite::proxsuite)
 # -Wno-maybe-uninitialized: GCC 12 false positives inside its own AVX-512 intrinsics headers.
 target_compile_options(hexapilot_core PRIVATE -Wall -Wextra -Wpedantic -Werror -Wno-maybe-uninitialized)
 if(CMAKE_BUILD_TYPE STREQUAL "Release")
@@ -86,6 +111,7 @@ if(HEXAPILOT_PYTHON)
     cpp/bindings/bind_platform.cpp
     cpp/bindings/bind_loop.cpp
     cpp/bindings/bind_cueing.cpp
+    cpp/bindings/bind_mpc.cpp
     cpp/bindings/bind_adaptive.cpp)
   target_link_libraries(_core PRIVATE hexapilot_core)
   target_compile_definitions(_core PRIVATE HEXAPILOT_VERSION="${SKBUILD_PROJECT_VERSION}")
@@ -102,6 +128,7 @@ if(HEXAPILOT_TESTS)
     tests/cpp/test_lanes.cpp
     tests/cpp/test_washout.cpp
     tests/cpp/test_cueing.cpp
+    tests/cpp/test_mpc.cpp
     tests/cpp/test_adaptive.cpp)
   target_link_libraries(hexapilot_tests PRIVATE hexapilot_core GTest::gtest_main)
   include(GoogleTest)
