@@ -47,6 +47,7 @@ Eigen::Matrix<double, N, 1> as_vector(const py::handle& obj, const char* name) {
 void init_platform(py::module_& m);
 void init_loop(py::module_& m);
 void init_cueing(py::module_& m);
+void init_mpc(py::module_& m);
 void init_adaptive(py::module_& m);
 
 }  // namespace hexapilot::bindings

@@ -93,4 +93,5 @@ PYBIND11_MODULE(_core, m) {
   init_adaptive(m);
   init_loop(m);
   init_cueing(m);
+  init_mpc(m);
 }

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['Adaptation', 'ClassicalWashout', 'Controller', 'ForwardKinematicsError', 'ParameterError', 'Pilot', 'Platform', 'SingularConfigurationError', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'controller_names', 'cost_weights', 'estimate_count', 'gene_names', 'loop_defaults', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'simd_info', 'trajectory']
+__all__: list[str] = ['Adaptation', 'CANAL', 'CHANNELS', 'ClassicalWashout', 'Controller', 'ForwardKinematicsError', 'MPCStepper', 'MPCWashout', 'OTOLITH', 'POSE_AXES', 'ParameterError', 'Pilot', 'Platform', 'SingularConfigurationError', 'THRESHOLDS', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'canal_state_space', 'controller_names', 'cost_weights', 'cueing_metrics', 'estimate_count', 'gene_names', 'head_motion', 'leg_reach', 'loop_defaults', 'otolith_state_space', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'perceive', 'simd_info', 'trajectory', 'workspace_ranges']
 class WorkspaceError(ValueError):
     """
     A pose outside the workspace: the message names the leg(s) and by how much the loop fails to close.
@@ -730,6 +730,172 @@ class ClassicalWashout:
     @tilt_servo_time.setter
     def tilt_servo_time(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class MPCWashout:
+    """
+    The model-predictive washout's parameters, validated (mpc.hpp; docs/cueing.md, "Model-predictive
+    cueing"). Pass it to ``cue(motion, washout=MPCWashout(), platform=...)``.
+    
+    Every parameter is a keyword argument and an attribute; the weights are (6,) arrays (a number sets
+    all six) over the perceived channels (x, y, z, roll, pitch, yaw) for ``perceived_weight`` and over
+    the pose axes (X, Y, Z, theta, phi, psi) for the others. A bad value raises ParameterError naming
+    the field, e.g. "mpc.jerk_weight_x must be >= 0, got -1". The defaults work on both presets.
+    
+    Parameters
+    ----------
+    control_period : float [s], > 0
+        One QP per control period; a whole multiple of the loop's dt. Default 0.01 (100 Hz).
+    prediction_step : float [s], >= control_period
+        The prediction's step after the first (which is one control period). Default 0.1.
+    horizon_steps : int, >= 1
+        Steps of ``prediction_step``: the horizon is control_period + horizon_steps prediction_step.
+        Default 15 (1.51 s).
+    block_steps : int, >= 1
+        Move blocking: the inputs after the first block are held over this many steps. Default 1.
+    perceived_weight : (6,) [-], >= 0, some > 0
+        Weight of the perceived error per channel, in thresholds squared per second. Default 1.
+    position_weight : (6,) [-], >= 0
+        Return to neutral: (u - home) over the axis's pure-axis range, squared per second.
+        Default 1, 1, 1, 0.1, 0.1, 1 (the tilt angles lightly: they give sustained forces).
+    velocity_weight : (6,) [-], >= 0
+        The pose rate over the range (per second), squared per second. Default 0.1.
+    acceleration_weight : (6,) [-], >= 0
+        The commanded acceleration over the force threshold (X, Y, Z) or the rotation threshold per
+        second (angles), squared per second. Default 0.01.
+    jerk_weight : (6,) [-], >= 0
+        The change of acceleration between input blocks (and from the last applied one) in the same
+        units, squared. Default 0.01.
+    acceleration_limit : (6,) [m/s^2, rad/s^2], > 0
+        Largest commanded acceleration per pose axis (inf for none): what the actuators are asked
+        for, and a bound on the speed between the nodes where the workspace is checked.
+        Default 5, 5, 5 m/s^2 and 3, 3, 3 rad/s^2.
+    workspace_constraints : bool
+        Constrain every leg's reach ratio (the real workspace, linearised about the last plan; soft
+        with an exact penalty, so that the QP is always feasible); False is an unbounded workspace.
+        Default True.
+    workspace_margin : float [-], in (0, 1)
+        The legs' reach ratio stays within +-(1 - margin) (1 is the workspace's edge). Default 0.05.
+    tilt_rate_limit : float [rad/s], > 0
+        A pitch or roll rate the aircraft does not have stays below this. Default 3 deg/s.
+    lookahead : bool
+        False: the aircraft's current sample held over the horizon (what a real-time computer knows).
+        True: the recorded future (an upper bound for recorded runs). Default False.
+    max_iterations : int, >= 1
+        ProxQP's outer iterations (of at most 50 inner ones each). Default 100.
+    tolerance : float [-], > 0
+        ProxQP's absolute tolerance. Default 1e-6.
+    fallback_frequency : float [rad/s], > 0
+        The critically damped decay to neutral commanded after a solver failure or an infeasible
+        start. Default 1.
+    """
+    fields: typing.ClassVar[list] = ['control_period', 'prediction_step', 'horizon_steps', 'block_steps', 'perceived_weight', 'position_weight', 'velocity_weight', 'acceleration_weight', 'jerk_weight', 'acceleration_limit', 'workspace_constraints', 'workspace_margin', 'tilt_rate_limit', 'lookahead', 'max_iterations', 'tolerance', 'fallback_frequency']
+    parameter_names: typing.ClassVar[list] = ['control_period', 'prediction_step', 'horizon_steps', 'block_steps', 'perceived_weight_x', 'perceived_weight_y', 'perceived_weight_z', 'perceived_weight_roll', 'perceived_weight_pitch', 'perceived_weight_yaw', 'position_weight_x', 'position_weight_y', 'position_weight_z', 'position_weight_theta', 'position_weight_phi', 'position_weight_psi', 'velocity_weight_x', 'velocity_weight_y', 'velocity_weight_z', 'velocity_weight_theta', 'velocity_weight_phi', 'velocity_weight_psi', 'acceleration_weight_x', 'acceleration_weight_y', 'acceleration_weight_z', 'acceleration_weight_theta', 'acceleration_weight_phi', 'acceleration_weight_psi', 'jerk_weight_x', 'jerk_weight_y', 'jerk_weight_z', 'jerk_weight_theta', 'jerk_weight_phi', 'jerk_weight_psi', 'acceleration_limit_x', 'acceleration_limit_y', 'acceleration_limit_z', 'acceleration_limit_theta', 'acceleration_limit_phi', 'acceleration_limit_psi', 'workspace_constraints', 'workspace_margin', 'tilt_rate_limit', 'lookahead', 'max_iterations', 'tolerance', 'fallback_frequency']
+    acceleration_limit: typing.Any
+    acceleration_weight: typing.Any
+    block_steps: typing.Any
+    control_period: typing.Any
+    fallback_frequency: typing.Any
+    horizon_steps: typing.Any
+    jerk_weight: typing.Any
+    lookahead: typing.Any
+    max_iterations: typing.Any
+    perceived_weight: typing.Any
+    position_weight: typing.Any
+    prediction_step: typing.Any
+    tilt_rate_limit: typing.Any
+    tolerance: typing.Any
+    velocity_weight: typing.Any
+    workspace_constraints: typing.Any
+    workspace_margin: typing.Any
+    @staticmethod
+    def from_vector(vector: typing.Any) -> MPCWashout:
+        """
+        MPCWashout from a flat vector in parameter_names order.
+        """
+    def __copy__(self) -> MPCWashout:
+        ...
+    def __deepcopy__(self, arg0: dict) -> MPCWashout:
+        ...
+    def __getstate__(self) -> dict:
+        ...
+    def __init__(self, **kwargs) -> None:
+        """
+        MPCWashout(**parameters): defaults for anything not given; the set is validated once.
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
+        ...
+    def copy(self) -> MPCWashout:
+        ...
+    def to_dict(self) -> dict:
+        """
+        The parameters as plain numbers and lists, by name (MPCWashout(**d) rebuilds it).
+        """
+    def to_vector(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The parameters as a flat vector in parameter_names order.
+        """
+    @property
+    def size(self) -> dict:
+        """
+        The QP this set makes: steps, blocks, variables, constraints (rows), horizon [s].
+        """
+class MPCStepper:
+    """
+    The model-predictive washout stepped one sample at a time (mpc.hpp's MpcWashout).
+    
+    Parameters
+    ----------
+    mpc : MPCWashout
+        The parameters.
+    platform : Platform
+        The platform: its workspace (the legs' reach), ranges and gravity.
+    dt : float [s]
+        The sample period of ``step``; ``mpc.control_period`` must be a whole multiple of it.
+    head : (3,) [m]
+        The head point in the platform's frame.
+    """
+    def __init__(self, mpc: MPCWashout, platform: Platform, dt: typing.SupportsFloat | typing.SupportsIndex, head: typing.Any) -> None:
+        ...
+    def last_qp(self) -> dict:
+        """
+        The last QP: minimise 1/2 z^T H z + g^T z subject to l <= C z <= u and lb <= z <= ub, and ProxQP's z (the block accelerations, then the legs' slacks).
+        """
+    def plan(self) -> tuple[numpy.ndarray, numpy.ndarray, numpy.ndarray]:
+        """
+        The last plan: node times (N + 1,) [s] from its solve, pose and rate (N + 1, 6) at the nodes.
+        """
+    def reset(self, force: typing.Any, rate: typing.Any) -> None:
+        """
+        Reset to the aircraft's trim: force (3,) [m/s^2] and rate (3,) [rad/s], pilot's frame.
+        """
+    def step(self, force: typing.Any, rate: typing.Any, future_force: typing.Any = None, future_rate: typing.Any = None) -> tuple[numpy.ndarray, numpy.ndarray, numpy.ndarray, str]:
+        """
+        One sample: (u, u_dot, u_ddot, status), the reference at t_k and the acceleration held over the sample; future_force, future_rate (M, 3) from this sample on are used when mpc.lookahead.
+        """
+    @property
+    def counters(self) -> dict:
+        """
+        solves, solver_failures, infeasible_starts, iterations, last_iterations, last_solve_time, max_solve_time [s].
+        """
+    @property
+    def ranges(self) -> numpy.ndarray:
+        """
+        r_i of the cost: the smaller side of each pure-axis range (6,) [m, rad].
+        """
+    @property
+    def size(self) -> dict:
+        """
+        The QP's size (MPCWashout.size).
+        """
+def _head_motion_sample(u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any, head: typing.Any, gravity: typing.SupportsFloat | typing.SupportsIndex) -> tuple[numpy.ndarray, numpy.ndarray]:
+    """
+    The C++ head motion of one sample (mpc.hpp): (specific force (3,), angular velocity (3,)), pilot's frame.
+    """
+def _mpc_washout(mpc: MPCWashout, platform: Platform, dt: typing.SupportsFloat | typing.SupportsIndex, specific_force: typing.Any, angular_velocity: typing.Any, head: typing.Any) -> dict:
+    """
+    Run the MPC washout over samples at t_k = k dt (pilot's frame, (N, 3) each): a dict of the reference Trajectory (kind 'sampled'), u, u_dot, u_ddot (N, 6), tilt_target (N, 2), per solve solve_times [s], statuses and iterations, and the counters.
+    """
 def _sampled_trajectory(dt: typing.SupportsFloat | typing.SupportsIndex, u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any) -> Trajectory:
     """
     A Trajectory of kind 'sampled' (held acceleration between samples t_k = k dt).
@@ -746,6 +912,10 @@ def adaptation_gene_bounds(name: str) -> list[tuple[float, float]]:
     """
     (low, high) of each augmentation gene of controller `name`, after the outer loop's genes.
     """
+def canal_state_space(axis: typing.SupportsInt | typing.SupportsIndex) -> tuple:
+    """
+    The canal model T_L T_a s^2 / ((1 + T_L s)(1 + T_S s)(1 + T_a s)) of axis 0 (roll), 1 (pitch) or 2 (yaw) as (A (3, 3), B (3, 1), C (1, 3), D) (vestibular.hpp).
+    """
 def controller_names() -> list[str]:
     """
     Names of every controller the core builds, in order: 'ctc', 'nct', then the augmented ones (docs/adaptive.md).
@@ -753,6 +923,11 @@ def controller_names() -> list[str]:
 def cost_weights(platform: Platform) -> numpy.ndarray:
     """
     The weights w_n of Eq. 39: [1, 1, 1, r, r, r] with r the platform radius [m].
+    """
+def cueing_metrics(dt: typing.SupportsFloat | typing.SupportsIndex, perceived_aircraft: typing.Any, perceived_platform: typing.Any, u: typing.Any, home: typing.Any, ranges: typing.Any, tau: typing.Any, ok: bool) -> dict:
+    """
+    The metrics of a run (cueing.hpp's CueingScore) over (N, 6) series at step dt: a dict of rms_error,
+    false_cue_time, correlation, workspace_used, peak_torque (6,), duration, cost, samples.
     """
 def estimate_count(name: str) -> int:
     """
@@ -762,9 +937,21 @@ def gene_names(kind: str) -> list[str]:
     """
     Names of the genes of 'ctc' (12), 'nct' (16) or an augmented controller (docs/adaptive.md), in order.
     """
+def head_motion(u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any, head: typing.Any, gravity: typing.SupportsFloat | typing.SupportsIndex) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+    """
+    Specific force and angular velocity at the head, pilot's frame: (N, 3) each (cueing.hpp's HeadMotion).
+    """
+def leg_reach(platform: Platform, u: typing.Any) -> tuple[numpy.ndarray, numpy.ndarray]:
+    """
+    Each leg's reach ratio kappa (6,) at pose u and its gradient d kappa / d u (6, 6): the leg closes iff |kappa| <= 1 (mpc.hpp).
+    """
 def loop_defaults() -> dict:
     """
     The closed loop's defaults (LoopSettings): t_span [s], dt [s], hold, error_bound [m], max_series_bytes.
+    """
+def otolith_state_space() -> tuple:
+    """
+    The otolith model K (1 + tau_a s) / ((1 + tau_L s)(1 + tau_S s)) as (A (2, 2), B (2, 1), C (1, 2), D): x' = A x + B f, perceived = C x + D f (vestibular.hpp).
     """
 def payload_parameter_names() -> list[str]:
     ...
@@ -775,6 +962,11 @@ def payload_parameters(platform: Platform) -> typing.Annotated[numpy.typing.NDAr
 def payload_regressor(platform: Platform, u: typing.Any, u_dot: typing.Any, a: typing.Any) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
     """
     Y (6, 10) with M_p a + h_p = Y theta: the platform's share of Mbar a + hbar (docs/adaptive.md).
+    """
+def perceive(dt: typing.SupportsFloat | typing.SupportsIndex, specific_force: typing.Any, angular_velocity: typing.Any) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+    """
+    The otolith and canal models on (N, 3) series at step dt, from steady state for the first sample
+    (vestibular.hpp's Perception): (perceived_force, perceived_rate), (N, 3) each.
     """
 def simd_info() -> dict:
     """
@@ -790,4 +982,14 @@ def trajectory(name: str, amplitude: typing.Any = None, frequency: typing.Any = 
     t = 0) or "twist" (psi = 0.2 sin(pi t)), about `home` (default u0). amplitude [m or rad] and
     frequency [rad/s] override the scenario's.
     """
+def workspace_ranges(platform: Platform, tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.0001) -> numpy.ndarray:
+    """
+    Pure-axis ranges about home, (6, 2) [lower < 0, upper > 0] per pose axis [m, rad]: bisection on
+    inverse kinematics along each axis of u alone, up to 1 m or 1 rad, to `tolerance`.
+    """
+CANAL: dict = {'T_L': (6.1, 5.3, 10.2), 'T_S': 0.1, 'T_a': 30.0}
+CHANNELS: tuple = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
+OTOLITH: dict = {'K': 0.4, 'tau_a': 13.2, 'tau_L': 5.33, 'tau_S': 0.66}
+POSE_AXES: tuple = ('x (surge)', 'y (sway)', 'z (heave)', 'theta (pitch)', 'phi (roll)', 'psi (yaw)')
+THRESHOLDS: tuple = (0.17, 0.17, 0.28, 0.05235987755982989, 0.06283185307179587, 0.04537856055185257)
 __version__: str

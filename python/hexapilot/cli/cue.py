@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from hexapilot import io as hio
-from hexapilot._core import ClassicalWashout
+from hexapilot._core import ClassicalWashout, MPCWashout
 from hexapilot.cli.options import add_platform_option, platform_from_arg
 from hexapilot.cueing.chain import cue, default_washout
 from hexapilot.cueing.flight import AIRCRAFT, DEFAULT_MANOEUVRE, MANOEUVRES, fly
@@ -57,6 +57,13 @@ def register(sub) -> None:
     _set_option(p)
     p.add_argument("--no-plots", action="store_true", help="skip figures and the animation")
     p.add_argument("--no-animation", action="store_true", help="skip the animation only")
+    p.add_argument(
+        "--washout",
+        choices=["classical", "mpc"],
+        default="classical",
+        help="classical (the platform's preset washout) or mpc (MPCWashout's defaults, "
+        "model-predictive; --set then names its parameters, e.g. horizon_steps=20)",
+    )
     p.add_argument("--out", required=True, metavar="DIR", help="the run folder to write")
     p.add_argument(
         "--overwrite",
@@ -135,18 +142,20 @@ def cmd_fly(args) -> int:
     return 0
 
 
-def washout_from_settings(items, base=None) -> ClassicalWashout:
-    """A ClassicalWashout from NAME=VALUE strings over the flat parameter names.
+def washout_from_settings(items, base=None):
+    """A washout from NAME=VALUE strings over the flat parameter names.
 
     Parameters
     ----------
     items : sequence of str
-        ``NAME=VALUE`` settings over ``ClassicalWashout.parameter_names``.
-    base : ClassicalWashout, optional
-        The values not set (default ``ClassicalWashout()``).
+        ``NAME=VALUE`` settings over the washout's ``parameter_names``.
+    base : ClassicalWashout or MPCWashout, optional
+        The values not set, and the kind (default ``ClassicalWashout()``).
     """
-    names = list(ClassicalWashout.parameter_names)
-    v = (ClassicalWashout() if base is None else base).to_vector()
+    base = ClassicalWashout() if base is None else base
+    kind = type(base)
+    names = list(kind.parameter_names)
+    v = base.to_vector()
     for item in items:
         name, sep, value = item.partition("=")
         if not sep or name.strip() not in names:
@@ -157,7 +166,7 @@ def washout_from_settings(items, base=None) -> ClassicalWashout:
             v[names.index(name.strip())] = float(value)
         except ValueError:
             raise ValueError(f"--set {item!r}: {value!r} is not a number") from None
-    return ClassicalWashout.from_vector(v)
+    return kind.from_vector(v)
 
 
 def cmd_cue(args) -> int:
@@ -171,7 +180,8 @@ def cmd_cue(args) -> int:
         The parsed options (see :func:`register`).
     """
     platform = platform_from_arg(args.platform)
-    washout = washout_from_settings(args.set, default_washout(platform))
+    base = MPCWashout() if args.washout == "mpc" else default_washout(platform)
+    washout = washout_from_settings(args.set, base)
     head = None
     if args.head:
         head = [float(x) for x in args.head.split(",")]
@@ -183,7 +193,8 @@ def cmd_cue(args) -> int:
         "platform": args.platform or "prototype",
         "dt": args.dt,
         "head": head,
-        "washout": dict(zip(ClassicalWashout.parameter_names, map(float, washout.to_vector()))),
+        "washout_kind": args.washout,
+        "washout": dict(zip(type(washout).parameter_names, map(float, washout.to_vector()))),
     }
     meta = hio.make_meta("cue", None, params)
     with hio.RunFolder(args.out, meta, overwrite=args.overwrite) as run:

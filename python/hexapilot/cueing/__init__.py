@@ -1,14 +1,17 @@
-"""Motion cueing: an aircraft's motion, through the classical washout and the closed loop, to what
-the pilot perceives on the platform (docs/cueing.md)."""
+"""Motion cueing: an aircraft's motion, through a washout (classical or model-predictive) and the
+closed loop, to what the pilot perceives on the platform (docs/cueing.md)."""
 
-from hexapilot._core import ClassicalWashout  # noqa: F401
+from hexapilot._core import ClassicalWashout, MPCWashout  # noqa: F401
 from hexapilot.cueing.chain import (  # noqa: F401
     PRESET_WASHOUTS,
     CueingResult,
     cue,
     default_controller,
     default_washout,
+    mpc_summary,
     platform_preset,
+    wash,
+    washout_settings,
     workspace_ranges,
 )
 from hexapilot.cueing.delay import PART60_TRANSPORT_DELAY, DelayResult, transport_delay  # noqa: F401

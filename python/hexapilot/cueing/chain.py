@@ -206,28 +206,87 @@ def prepare_motion(motion: AircraftMotion, dt: float) -> PreparedMotion:
     return PreparedMotion(t=tk, force=f, rate=w, perceived=perceived)
 
 
-def wash(prepared: PreparedMotion, washout, platform, dt: float, home: np.ndarray) -> dict:
-    """The classical washout (C++) on the prepared motion: its sampled reference and tilt.
+def wash(
+    prepared: PreparedMotion, washout, platform, dt: float, home: np.ndarray, head=None
+) -> dict:
+    """The washout (C++, classical or model-predictive) on the prepared motion: its sampled
+    reference and tilt.
 
     Parameters
     ----------
     prepared : PreparedMotion
         The aircraft's side (:func:`prepare_motion`).
-    washout : ClassicalWashout
+    washout : ClassicalWashout or MPCWashout
         The washout.
     platform : Platform
-        The platform (its gravity).
+        The platform (its gravity; the MPC's workspace and prediction).
     dt : float
         The step [s].
     home : ndarray (6,)
         The platform's home pose [m, rad].
+    head : array_like (3,), optional
+        The head point in the platform's frame [m] the MPC predicts the motion at; default
+        :data:`~hexapilot.cueing.head.DEFAULT_HEAD`.
+
+    Returns
+    -------
+    dict
+        ``trajectory`` (a sampled Trajectory), ``u``, ``u_dot``, ``u_ddot`` (N, 6), ``tilt``,
+        ``tilt_rate``, ``tilt_target`` (N, 2: pitch theta, roll phi; for the MPC the reference's own
+        angles from home and the static tilt of the aircraft's force); the MPC adds its solve
+        statistics (``solve_times``, ``solve_cpu_times`` [s], ``statuses``, ``iterations``,
+        ``counters``).
 
     Raises
     ------
     ValueError
         A washout the core refuses.
+    TypeError
+        Neither a ClassicalWashout nor an MPCWashout.
     """
-    return _core._washout(washout, home, platform.gravity, dt, prepared.force, prepared.rate)
+    if isinstance(washout, _core.MPCWashout):
+        head = DEFAULT_HEAD if head is None else head
+        wo = _core._mpc_washout(washout, platform, dt, prepared.force, prepared.rate, head)
+        wo["tilt"] = wo["u"][:, 3:5] - np.asarray(home, dtype=float)[3:5]
+        wo["tilt_rate"] = wo["u_dot"][:, 3:5]
+        return wo
+    if isinstance(washout, _core.ClassicalWashout):
+        return _core._washout(washout, home, platform.gravity, dt, prepared.force, prepared.rate)
+    raise TypeError(
+        f"washout must be a ClassicalWashout or an MPCWashout, got {type(washout).__name__}"
+    )
+
+
+def washout_settings(washout) -> dict:
+    """A washout's parameters as a flat {name: float} (its ``parameter_names`` and ``to_vector``).
+
+    Parameters
+    ----------
+    washout : ClassicalWashout or MPCWashout
+    """
+    return dict(zip(type(washout).parameter_names, map(float, washout.to_vector())))
+
+
+def mpc_summary(wo: dict) -> dict:
+    """The MPC's solve statistics of :func:`wash`'s result, as plain numbers.
+
+    Parameters
+    ----------
+    wo : dict
+        :func:`wash`'s result for an MPCWashout.
+
+    Returns
+    -------
+    dict
+        The counters, the statuses' counts, and the wall and CPU solve times' p50, p99 and max [s].
+    """
+    out = dict(wo["counters"])
+    for key, name in (("solve_times", "solve_time"), ("solve_cpu_times", "solve_cpu_time")):
+        t = np.asarray(wo[key])
+        out[f"{name}_p50_s"] = float(np.percentile(t, 50))
+        out[f"{name}_p99_s"] = float(np.percentile(t, 99))
+        out[f"{name}_max_s"] = float(t.max())
+    return out
 
 
 @dataclass
@@ -354,9 +413,10 @@ def cue(
     ----------
     motion : AircraftMotion
         The aircraft's motion at the pilot's head (pilot's frame), resampled linearly at dt.
-    washout : ClassicalWashout, optional
+    washout : ClassicalWashout or MPCWashout, optional
         Default :func:`default_washout` of the platform (docs/cueing.md lists the defaults and
-        their sources).
+        their sources). An ``MPCWashout`` runs the model-predictive washout (its solve statistics
+        go to ``settings["mpc"]``).
     platform : Platform, optional
         Default ``Platform.default()``; the plant and (by default) the controller's model.
     controller : CTC or NCT, optional
@@ -392,7 +452,7 @@ def cue(
     # The aircraft's side, the washout (C++), then the loop (C++) on its sampled reference, from
     # rest at u_d(0), the motion at the head and both perceptions.
     prepared = prepare_motion(motion, dt)
-    wo = wash(prepared, washout, platform, dt, home)
+    wo = wash(prepared, washout, platform, dt, home, head)
     chain = follow(
         prepared,
         wo,
@@ -419,13 +479,14 @@ def cue(
         "dt": dt,
         "hold": hold,
         "head": list(map(float, head)),
-        "washout": dict(
-            zip(_core.ClassicalWashout.parameter_names, map(float, washout.to_vector()))
-        ),
+        "washout_kind": "mpc" if isinstance(washout, _core.MPCWashout) else "classical",
+        "washout": washout_settings(washout),
         "controller": controller.kind,
         "genes": controller.genes.tolist(),
         "source": dict(motion.source),
     }
+    if isinstance(washout, _core.MPCWashout):
+        settings["mpc"] = mpc_summary(wo)
     return CueingResult(
         status=res.status,
         failed_axis=failed_axis,

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from hexapilot._core import ClassicalWashout
 from hexapilot.cueing.chain import platform_preset
 from hexapilot.cueing.metrics import POSE_AXES
 from hexapilot.cueing.perception import CHANNELS
@@ -23,7 +22,7 @@ def report(r, motion, washout, meta, wall, figures, platform_name="prototype") -
         The run (:func:`~hexapilot.cueing.cue`).
     motion : AircraftMotion
         The aircraft's motion it ran on.
-    washout : ClassicalWashout
+    washout : ClassicalWashout or MPCWashout
         The washout it ran with.
     meta : dict
         The run's metadata.
@@ -75,7 +74,7 @@ def report(r, motion, washout, meta, wall, figures, platform_name="prototype") -
         "| --- | ---: |",
     ]
     lines += [
-        f"| {k} | {v:.6g} |" for k, v in zip(ClassicalWashout.parameter_names, washout.to_vector())
+        f"| {k} | {v:.6g} |" for k, v in zip(type(washout).parameter_names, washout.to_vector())
     ]
     if figures:
         lines += ["", "## Figures", ""] + [
@@ -105,7 +104,7 @@ def write_figures(r, washout, platform, run, meta, animation: bool):
     ----------
     r : CueingResult
         The run.
-    washout : ClassicalWashout
+    washout : ClassicalWashout or MPCWashout
         Its washout (the tilt-rate limit drawn).
     platform : Platform
         Its platform (home pose, geometry).
