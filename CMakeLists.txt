@@ -18,6 +18,7 @@ option(HEXAPILOT_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
+include(GNUInstallDirs)
 
 # proxsuite (ProxQP, header-only on Eigen) for the model-predictive washout, used inside
 # cpp/src/mpc.cpp only (no public header includes it). Its PyPI wheel ships the headers and the
@@ -46,6 +47,7 @@ find_package(proxsuite 0.8 CONFIG REQUIRED COMPONENTS proxsuite)
 # The core: Eigen and the standard library only, no Python.
 add_library(hexapilot_core STATIC
   cpp/src/params.cpp
+  cpp/src/preset.cpp
   cpp/src/kinematics.cpp
   cpp/src/dynamics.cpp
   cpp/src/trajectory.cpp
@@ -56,15 +58,31 @@ add_library(hexapilot_core STATIC
   cpp/src/batch.cpp
   cpp/src/lanes.cpp
   cpp/src/washout.cpp
+  cpp/src/packets.cpp
+  cpp/src/udp.cpp
+  cpp/src/sequencer.cpp
+  cpp/src/adapter.cpp
   cpp/src/vestibular.cpp
   cpp/src/cueing.cpp
+  cpp/src/envelope.cpp
+  cpp/src/recorder.cpp
+  cpp/src/motion_core.cpp
+  cpp/src/motion_pipeline.cpp
+  cpp/src/motion_computer.cpp
+  cpp/src/pipeline.cpp
   cpp/src/mpc.cpp)
 # The cueing stages after the platform round every operation as the NumPy and SciPy reference
 # does (tests/reference/cueing_reference.py): no fused multiply-adds there, so the vestibular
 # filters' slow poles do not accumulate a difference and the compensated sums stay exact.
 set_source_files_properties(cpp/src/vestibular.cpp cpp/src/cueing.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
-target_include_directories(hexapilot_core PUBLIC cpp/include)
-target_link_libraries(hexapilot_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE proxsuite::proxsuite)
+target_include_directories(hexapilot_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+                                                  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Installed as hexapilot::core (find_package(hexapilot)).
+set_target_properties(hexapilot_core PROPERTIES EXPORT_NAME core OUTPUT_NAME hexapilot)
+# proxsuite only at build time: header-only, included by cpp/src/mpc.cpp alone, so the installed
+# package neither needs nor names it (BUILD_INTERFACE keeps it out of the exported link interface).
+target_link_libraries(hexapilot_core PUBLIC Eigen3::Eigen Threads::Threads
+                      PRIVATE $<BUILD_INTERFACE:proxsuite::proxsuite>)
 # -Wno-maybe-uninitialized: GCC 12 false positives inside its own AVX-512 intrinsics headers.
 target_compile_options(hexapilot_core PRIVATE -Wall -Wextra -Wpedantic -Werror -Wno-maybe-uninitialized)
 if(CMAKE_BUILD_TYPE STREQUAL "Release")
@@ -103,6 +121,23 @@ if(TARGET hexapilot_lanes_w8)
   target_compile_options(hexapilot_lanes_w8 PRIVATE -mavx512f -mavx2 -mfma -mprefer-vector-width=512)
 endif()
 
+# cmake --install: the core library, its headers and a CMake package, so that a C++ program
+# finds it with find_package(hexapilot) and links hexapilot::core (cpp/examples/). The Python
+# wheel installs only the extension (scikit-build sets SKBUILD).
+if(NOT SKBUILD)
+  include(CMakePackageConfigHelpers)
+  install(TARGETS hexapilot_core EXPORT hexapilotTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY cpp/include/hexapilot DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(EXPORT hexapilotTargets NAMESPACE hexapilot:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hexapilot)
+  configure_package_config_file(cmake/hexapilotConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/hexapilotConfig.cmake
+                                INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hexapilot)
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/hexapilotConfigVersion.cmake
+                                   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/hexapilotConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/hexapilotConfigVersion.cmake
+          DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hexapilot)
+endif()
+
 if(HEXAPILOT_PYTHON)
   find_package(Python REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 CONFIG REQUIRED)
@@ -111,8 +146,10 @@ if(HEXAPILOT_PYTHON)
     cpp/bindings/bind_platform.cpp
     cpp/bindings/bind_loop.cpp
     cpp/bindings/bind_cueing.cpp
+    cpp/bindings/bind_pipeline.cpp
     cpp/bindings/bind_mpc.cpp
-    cpp/bindings/bind_adaptive.cpp)
+    cpp/bindings/bind_adaptive.cpp
+    cpp/bindings/bind_online.cpp)
   target_link_libraries(_core PRIVATE hexapilot_core)
   target_compile_definitions(_core PRIVATE HEXAPILOT_VERSION="${SKBUILD_PROJECT_VERSION}")
   install(TARGETS _core DESTINATION hexapilot)
@@ -129,7 +166,14 @@ if(HEXAPILOT_TESTS)
     tests/cpp/test_washout.cpp
     tests/cpp/test_cueing.cpp
     tests/cpp/test_mpc.cpp
-    tests/cpp/test_adaptive.cpp)
+    tests/cpp/test_adaptive.cpp
+    tests/cpp/test_preset.cpp
+    tests/cpp/test_packets.cpp
+    tests/cpp/test_sequencer.cpp
+    tests/cpp/test_adapter.cpp
+    tests/cpp/test_motion_core.cpp
+    tests/cpp/test_recorder.cpp
+    tests/cpp/test_motion_pipeline.cpp)
   target_link_libraries(hexapilot_tests PRIVATE hexapilot_core GTest::gtest_main)
   include(GoogleTest)
   gtest_discover_tests(hexapilot_tests DISCOVERY_TIMEOUT 120)
@@ -140,6 +184,10 @@ if(HEXAPILOT_TESTS)
     target_link_libraries(hexapilot_alloc_tests PRIVATE hexapilot_core GTest::gtest_main
                           -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
     gtest_discover_tests(hexapilot_alloc_tests DISCOVERY_TIMEOUT 120)
+    add_executable(hexapilot_alloc_online_tests tests/cpp/test_alloc_online.cpp)
+    target_link_libraries(hexapilot_alloc_online_tests PRIVATE hexapilot_core GTest::gtest_main
+                          -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
+    gtest_discover_tests(hexapilot_alloc_online_tests DISCOVERY_TIMEOUT 120)
   endif()
 endif()
 

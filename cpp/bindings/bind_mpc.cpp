@@ -11,10 +11,8 @@
 
 namespace hexapilot::bindings {
 
-namespace {
-
 // A refused parameter set: ParameterError with .parameter, the field the message names after "mpc.".
-[[noreturn]] void refuse(const std::invalid_argument& e) {
+[[noreturn]] void refuse_mpc(const std::invalid_argument& e) {
   const std::string m = e.what();
   std::string field;
   if (m.rfind("mpc.", 0) == 0) {
@@ -24,11 +22,25 @@ namespace {
   raise_parameter(m, field);
 }
 
+py::dict mpc_counters(const MpcCounters& c) {
+  py::dict d;
+  d["solves"] = c.solves, d["solver_failures"] = c.solver_failures,
+  d["infeasible_starts"] = c.infeasible_starts;
+  d["iterations"] = c.iterations, d["last_iterations"] = c.last_iterations;
+  d["last_solver_status"] = c.last_solver_status;
+  d["cold_restarts"] = c.cold_restarts;
+  d["last_solve_time"] = c.last_solve_time, d["last_solve_cpu_time"] = c.last_solve_cpu_time;
+  d["max_solve_time"] = c.max_solve_time;
+  return d;
+}
+
+namespace {
+
 void check(const MpcParams& p) {
   try {
     validate_mpc(p);
   } catch (const std::invalid_argument& e) {
-    refuse(e);
+    refuse_mpc(e);
   }
 }
 
@@ -44,18 +56,6 @@ py::array vec(const Eigen::VectorXd& v) {
   py::array_t<double> a(v.size());
   std::copy(v.data(), v.data() + v.size(), a.mutable_data());
   return a;
-}
-
-py::dict counters(const MpcCounters& c) {
-  py::dict d;
-  d["solves"] = c.solves, d["solver_failures"] = c.solver_failures,
-  d["infeasible_starts"] = c.infeasible_starts;
-  d["iterations"] = c.iterations, d["last_iterations"] = c.last_iterations;
-  d["last_solver_status"] = c.last_solver_status;
-  d["cold_restarts"] = c.cold_restarts;
-  d["last_solve_time"] = c.last_solve_time, d["last_solve_cpu_time"] = c.last_solve_cpu_time;
-  d["max_solve_time"] = c.max_solve_time;
-  return d;
 }
 
 py::dict size_dict(const MpcSize& s) {
@@ -241,7 +241,7 @@ void init_mpc(py::module_& m) {
             validate_mpc(p);
           } catch (const std::invalid_argument& e) {
             p = old;
-            refuse(e);
+            refuse_mpc(e);
           }
         });
   }
@@ -267,7 +267,7 @@ void init_mpc(py::module_& m) {
               validate_mpc(p);
               return p;
             } catch (const std::invalid_argument& e) {
-              refuse(e);
+              refuse_mpc(e);
             }
           },
           py::arg("vector"), "MPCWashout from a flat vector in parameter_names order.");
@@ -331,7 +331,7 @@ head : (3,) [m]
              try {
                return std::make_unique<MpcWashout>(platform, p, dt, as_vector<3>(head, "head"));
              } catch (const std::invalid_argument& e) {
-               refuse(e);
+               refuse_mpc(e);
              }
            }),
            py::arg("mpc"), py::arg("platform"), py::arg("dt"), py::arg("head"))
@@ -373,7 +373,7 @@ head : (3,) [m]
           "One sample: (u, u_dot, u_ddot, status), the reference at t_k and the acceleration held over the "
           "sample; future_force, future_rate (M, 3) from this sample on are used when mpc.lookahead.")
       .def_property_readonly(
-          "counters", [](const MpcWashout& s) { return counters(s.counters()); },
+          "counters", [](const MpcWashout& s) { return mpc_counters(s.counters()); },
           "solves, solver_failures, infeasible_starts, iterations, last_iterations, last_solve_time, "
           "max_solve_time [s].")
       .def_property_readonly(
@@ -427,7 +427,7 @@ head : (3,) [m]
             parameter = error.rfind("mpc.", 0) == 0;
           }
         }
-        if (parameter) refuse(std::invalid_argument(error));
+        if (parameter) refuse_mpc(std::invalid_argument(error));
         if (!error.empty()) throw py::value_error(error);
         py::dict d;
         d["trajectory"] = Trajectory::sampled(dt, s.u, s.u_dot, s.u_ddot);
@@ -440,7 +440,7 @@ head : (3,) [m]
         for (int v : s.statuses) st.append(mpc_status_name(static_cast<MpcStatus>(v)));
         d["statuses"] = st;
         d["iterations"] = s.iterations;
-        d["counters"] = counters(s.counters);
+        d["counters"] = mpc_counters(s.counters);
         return d;
       },
       py::arg("mpc"), py::arg("platform"), py::arg("dt"), py::arg("specific_force"),

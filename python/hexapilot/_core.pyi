@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['Adaptation', 'CANAL', 'CHANNELS', 'ClassicalWashout', 'Controller', 'ForwardKinematicsError', 'MPCStepper', 'MPCWashout', 'OTOLITH', 'POSE_AXES', 'ParameterError', 'Pilot', 'Platform', 'SingularConfigurationError', 'THRESHOLDS', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'canal_state_space', 'controller_names', 'cost_weights', 'cueing_metrics', 'estimate_count', 'gene_names', 'head_motion', 'leg_reach', 'loop_defaults', 'otolith_state_space', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'perceive', 'simd_info', 'trajectory', 'workspace_ranges']
+__all__: list[str] = ['Adaptation', 'CANAL', 'CHANNELS', 'COMMAND_PACKET_SIZE', 'ClassicalWashout', 'Controller', 'CueingPipeline', 'ENVELOPE_LIMITS', 'FAULT_CAUSES', 'FGNETFDM_SIZE', 'ForwardKinematicsError', 'HOST_PACKET_SIZE', 'LegMargins', 'Limits', 'MOTION_STATES', 'MPCStepper', 'MPCWashout', 'MotionComputer', 'MotionReplay', 'OTOLITH', 'PACKET_REASONS', 'POSE_AXES', 'ParameterError', 'Pilot', 'Platform', 'Preset', 'SingularConfigurationError', 'THRESHOLDS', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'canal_state_space', 'controller_names', 'cost_weights', 'cueing_metrics', 'decode_command_packet', 'estimate_count', 'gene_names', 'head_motion', 'leg_reach', 'loop_defaults', 'motion_settings_defaults', 'otolith_state_space', 'parse_fgnetfdm', 'parse_host_packet', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'perceive', 'simd_info', 'trajectory', 'workspace_ranges']
 class WorkspaceError(ValueError):
     """
     A pose outside the workspace: the message names the leg(s) and by how much the loop fails to close.
@@ -23,35 +23,123 @@ class ParameterError(ValueError):
     """
     A refused parameter set: the message says why; .parameter names the parameter at fault ("" where no single one is).
     """
+class Limits:
+    """
+    A platform's operating limits (docs/mechanism.md, "Limits"), read-only: change them with
+    ``platform.limits = {"torque_max": 3.0}`` (a mapping overlaid on the current limits, or another
+    platform's ``Limits``), validated against the mechanism like every parameter.
+    
+    Attributes
+    ----------
+    crank_angle_min, crank_angle_max : float [rad]
+        The crank angle beta_n's stops (+beta turns the crank tip down; the lower stop is the max).
+    crank_rate_max : float [rad/s]
+        Largest |beta_dot_n|.
+    torque_max : float [N m]
+        Largest |tau_n|.
+    rod_angle_max : float [rad]
+        Largest misalignment of either rod end from its direction at home_pose, measured in the body
+        the joint is fixed to (the crank below, the platform above).
+    park_margin : float [rad]
+        The park pose has every crank this far above the lower stop.
+    park_pose : ndarray (6,) [m, rad]
+        Derived: forward kinematics with every beta_n = crank_angle_max - park_margin.
+    """
+    names: typing.ClassVar[list] = ['crank_angle_min', 'crank_angle_max', 'crank_rate_max', 'torque_max', 'rod_angle_max', 'park_margin']
+    def __repr__(self) -> str:
+        ...
+    def to_dict(self) -> dict:
+        """
+        The settable limits as {name: float} (SI units), in the order of ``Limits.names``.
+        """
+    @property
+    def crank_angle_max(self) -> float:
+        ...
+    @property
+    def crank_angle_min(self) -> float:
+        ...
+    @property
+    def crank_rate_max(self) -> float:
+        ...
+    @property
+    def park_margin(self) -> float:
+        ...
+    @property
+    def park_pose(self) -> numpy.ndarray:
+        ...
+    @property
+    def rod_angle_max(self) -> float:
+        ...
+    @property
+    def torque_max(self) -> float:
+        ...
+class LegMargins:
+    """
+    Each leg's use of its limits at one state (``Platform.leg_margins``): (6,) arrays over the legs
+    of fractions of the limit, 0 at home at rest and 1 at the limit.
+    
+    Attributes
+    ----------
+    crank_angle : ndarray (6,)
+        The share of the travel from the home crank angle to the stop on the side the crank moved to.
+    crank_rate : ndarray (6,)
+        |beta_dot| / crank_rate_max.
+    rod_angle_crank, rod_angle_platform : ndarray (6,)
+        The lower (crank) and upper (platform) rod end's misalignment / rod_angle_max.
+    torque : ndarray (6,)
+        |tau| / torque_max.
+    worst : ndarray (6,)
+        Per leg, the largest of the five.
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def crank_angle(self) -> numpy.ndarray:
+        ...
+    @property
+    def crank_rate(self) -> numpy.ndarray:
+        ...
+    @property
+    def rod_angle_crank(self) -> numpy.ndarray:
+        ...
+    @property
+    def rod_angle_platform(self) -> numpy.ndarray:
+        ...
+    @property
+    def torque(self) -> numpy.ndarray:
+        ...
+    @property
+    def worst(self) -> numpy.ndarray:
+        ...
 class Platform:
     """
-    The 6-RSU platform: parameters, kinematics and reduced Lagrangian dynamics.
+    The 6-RSU platform: parameters, limits, kinematics and reduced Lagrangian dynamics.
     
-    Platform() and Platform.default() give the reference mechanism of docs/mechanism.md. Every
-    parameter is an attribute; assigning one validates the whole mechanism first and leaves the
-    Platform unchanged if the new value is rejected (ValueError naming the field). Array
-    attributes are returned read-only: assign a whole new array to change them.
-    Units are SI (m, kg, s, rad).
+    ``Platform()`` is the "prototype" preset; ``Platform.preset(name)`` makes any preset
+    (docs/mechanism.md). A platform keeps its preset's name (``preset_name``) whatever parameter
+    is changed, through copies, dicts and TOML: the preset's washout and controller defaults go
+    with it. Every parameter is an attribute; assigning one validates the whole mechanism (with
+    its limits) first and leaves the Platform unchanged if the new value is rejected
+    (ParameterError, a ValueError naming the field). Array attributes are returned read-only:
+    assign a whole new array to change them. Units are SI (m, kg, s, rad).
     """
     parameter_names: typing.ClassVar[list] = ['base_joints', 'crank_axis_angles', 'platform_joints', 'crank_length', 'crank_mass', 'crank_com', 'crank_inertia', 'rod_length', 'rod_mass', 'rod_com', 'rod_inertia', 'platform_mass', 'platform_com', 'platform_inertia', 'gravity', 'home_pose', 'condition_limit']
     preset_names: typing.ClassVar[list] = ['prototype', 'full_scale']
     @staticmethod
-    def default() -> Platform:
-        """
-        The reference mechanism of docs/mechanism.md.
-        """
-    @staticmethod
     def from_dict(values: typing.Any, base: typing.Any = None) -> Platform:
         """
-        A Platform: ``base`` (default the reference mechanism) with ``values`` overlaid.
+        A Platform: ``base`` (default the preset ``values["preset"]`` names, else "prototype") with
+        ``values`` overlaid.
         
         Parameters
         ----------
-        values : Mapping[str, float or array_like]
+        values : Mapping[str, object]
             Parameter names (``Platform.parameter_names``) to values, SI units and shapes of the
-            attributes. Coupled values (every length and the home height, say) are validated together.
+            attributes; ``"preset"``: a preset's name (with ``base``, it must be base's);
+            ``"limits"``: a mapping of limit names (``Limits.names``) to numbers. Coupled values
+            (every length and the home height, say) are validated together.
         base : Platform, optional
-            The parameters not in ``values``; it is not changed.
+            The parameters, limits and preset not in ``values``; it is not changed.
         
         Returns
         -------
@@ -68,7 +156,8 @@ class Platform:
     def from_toml(path: typing.Any) -> Platform:
         """
         A Platform from a TOML file written by :meth:`to_toml` (or any subset of its keys): the
-        reference mechanism with the file's ``[platform]`` table overlaid and validated as a whole.
+        preset its ``preset`` key names (default "prototype") with the file's ``[platform]`` table
+        overlaid and validated as a whole, as :meth:`from_dict` without ``base``.
         
         Parameters
         ----------
@@ -87,14 +176,14 @@ class Platform:
     @staticmethod
     def preset(name: str) -> Platform:
         """
-        A named mechanism (docs/mechanism.md, "Presets").
+        A named platform (docs/mechanism.md, "Presets").
         
         Parameters
         ----------
         name : str
             One of ``Platform.preset_names``: ``"prototype"`` (the paper's reduced-scale mechanism,
-            equal to ``Platform.default()``) or ``"full_scale"`` (a rotary 6-RSU sized to carry a
-            cockpit and a pilot: every length x4, a 750 kg payload).
+            also ``Platform()``) or ``"full_scale"`` (a rotary 6-RSU sized to carry a cockpit and a
+            pilot: every length x4, a 750 kg payload).
         
         Returns
         -------
@@ -110,7 +199,9 @@ class Platform:
     def __deepcopy__(self, arg0: dict) -> Platform:
         ...
     def __init__(self) -> None:
-        ...
+        """
+        The "prototype" preset.
+        """
     def __repr__(self) -> str:
         ...
     def condition_numbers(self, u: typing.Any) -> tuple[numpy.ndarray, float]:
@@ -166,6 +257,12 @@ class Platform:
         Returns q (24,): [u | beta_1..6 | gamma_1..6 | lambda_1..6] (Eq. 9).
         Raises WorkspaceError naming the leg(s) that cannot close and by how much.
         """
+    def leg_margins(self, u: typing.Any, tau: typing.Any, u_dot: typing.Any = None) -> LegMargins:
+        """
+        Each leg's use of its limits at pose u (6,) [m, rad] with crank torques tau (6,) [N m] and
+        velocity u_dot (6,) [m/s, rad/s] (default at rest): a :class:`LegMargins` of fractions of
+        ``limits`` (1 = at the limit). Raises WorkspaceError outside the workspace.
+        """
     def loop_closure(self, q: typing.Any) -> numpy.ndarray:
         """
         f(q) (18,): the loop closures of Eq. 8, 3 per leg, zero on the manifold [m].
@@ -180,12 +277,14 @@ class Platform:
         """
     def to_dict(self) -> dict:
         """
-        All parameters as plain Python values: {name: float or nested list}, SI units, in the order
-        of ``Platform.parameter_names``. ``Platform.from_dict(p.to_dict())`` equals ``p``.
+        Everything as plain Python values, SI units: ``"preset"`` (its name), every parameter
+        (float or nested list, in the order of ``Platform.parameter_names``), then ``"limits"``
+        ({name: float}, ``Limits.names``). ``Platform.from_dict(p.to_dict())`` equals ``p``.
         """
     def to_toml(self, path: typing.Any) -> typing.Any:
         """
-        Write all parameters to a TOML file as one ``[platform]`` table (SI units).
+        Write the platform to a TOML file as one ``[platform]`` table (:meth:`to_dict`: its preset's
+        name, every parameter and a ``[platform.limits]`` table; SI units).
         
         Parameters
         ----------
@@ -276,6 +375,14 @@ class Platform:
     def home_pose(self, arg1: typing.Any) -> None:
         ...
     @property
+    def limits(self) -> Limits:
+        """
+        The operating limits (:class:`Limits`); assign a mapping of limit names or a Limits to change them.
+        """
+    @limits.setter
+    def limits(self, arg1: typing.Any) -> None:
+        ...
+    @property
     def platform_com(self) -> numpy.ndarray:
         """
         (3,) platform centre of mass, body frame [m].
@@ -307,6 +414,11 @@ class Platform:
     @platform_mass.setter
     def platform_mass(self, arg1: typing.Any) -> None:
         ...
+    @property
+    def preset_name(self) -> str:
+        """
+        The preset this platform was made from (kept when a parameter changes).
+        """
     @property
     def radius(self) -> float:
         """
@@ -611,7 +723,7 @@ class ClassicalWashout:
     tilt_limit : float [rad], in (0, pi/2)
         Largest tilt.
     tilt_rate_limit : float [rad/s], > 0
-        Largest tilt rate (keep it below the rotation threshold, about 3 deg/s).
+        Largest tilt rate (keep it below the roll and pitch thresholds, about 2 deg/s).
     tilt_servo_time : float [s], > 0 and >= dt
         Time constant 1/k_r of the critically damped servo that follows the tilt target.
     rate_scale : (3,) [-], >= 0; rate_limit : (3,) [rad/s], > 0
@@ -888,6 +1000,219 @@ class MPCStepper:
         """
         The QP's size (MPCWashout.size).
         """
+class Preset:
+    """
+    A preset's record (docs/mechanism.md, "Presets"): the defaults that go with a named platform.
+    ``Preset(platform.preset_name)`` looks them up; ``Platform.preset(name)`` makes the platform.
+    
+    Parameters
+    ----------
+    name : str
+        One of ``Platform.preset_names``.
+    
+    Attributes
+    ----------
+    name : str
+    washout : ClassicalWashout
+        The washout's defaults for this platform (a copy; docs/cueing.md, "Defaults per platform").
+    controller : str
+        The kind of the cueing's controller, "ctc" or "nct".
+    controller_genes : ndarray (12,) or (16,)
+        Its gains as genes (``hexapilot.gene_names(controller)``); the controller's model is the plant.
+    
+    Raises
+    ------
+    ParameterError
+        For an unknown name (``.parameter`` is "preset").
+    """
+    def __init__(self, name: str) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def controller(self) -> str:
+        ...
+    @property
+    def controller_genes(self) -> numpy.ndarray:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def washout(self) -> ClassicalWashout:
+        ...
+class MotionComputer:
+    """
+    The motion computer's loop thread (C++): MotionComputer(platform, controller, washout, listen, *,
+    send="", out="", duration=0, realtime=True, priority=80, head=(0, 0, 0.25), actuator=None,
+    settings_json="", platform_name="", **settings). ``actuator`` (a dict: delay [s], bandwidth [Hz],
+    fail_after) runs the simulated drive instead of the simulated mechanism. ``settings`` are
+    motion_settings_defaults()'s keys.
+    """
+    def __init__(self, platform: Platform, controller: Controller, washout: ClassicalWashout, listen: str, *, send: str = '', out: str = '', duration: typing.SupportsFloat | typing.SupportsIndex = 0.0, realtime: bool = True, priority: typing.SupportsInt | typing.SupportsIndex = 80, head: typing.Any = None, actuator: typing.Any = None, settings_json: str = '', platform_name: str = '', **kwargs) -> None:
+        ...
+    def latest(self) -> typing.Any:
+        """
+        The newest command the recorder has drained (a dict, decode_command's fields), None before the first.
+        """
+    def request(self, command: str) -> None:
+        """
+        engage, park or reset, taken at the next tick.
+        """
+    def start(self) -> None:
+        ...
+    def stop(self) -> None:
+        ...
+    def summary(self) -> str:
+        """
+        session.json's content, now.
+        """
+    def wait(self, timeout: typing.SupportsFloat | typing.SupportsIndex) -> bool:
+        """
+        Wait up to timeout seconds for the loop to end; True if it ended.
+        """
+    @property
+    def host_age(self) -> float:
+        ...
+    @property
+    def port(self) -> int:
+        ...
+    @property
+    def rate(self) -> float:
+        ...
+    @property
+    def running(self) -> bool:
+        ...
+    @property
+    def state(self) -> str:
+        ...
+    @property
+    def ticks(self) -> int:
+        ...
+class MotionReplay:
+    """
+    The motion computer's tick stepped by hand (no clock, no socket), for replaying a recorded session:
+    MotionReplay(platform, controller, washout, *, head=None, actuator=None, **settings) as MotionComputer;
+    receive(data) per datagram of a tick, then tick(missed) -> the command packet (bytes).
+    """
+    def __init__(self, platform: Platform, controller: Controller, washout: ClassicalWashout, *, head: typing.Any = None, actuator: typing.Any = None, **kwargs) -> None:
+        ...
+    def receive(self, data: bytes) -> str:
+        ...
+    def request(self, command: str) -> None:
+        ...
+    def tick(self, missed: bool = False) -> bytes:
+        ...
+class CueingPipeline:
+    """
+    The cueing pipeline one sample at a time (pipeline.hpp): the washout (ClassicalWashout, or MPCWashout),
+    its reference, the closed loop (or a measured platform), head motion, otolith and canal filters, the metrics.
+    
+    CueingPipeline(platform, controller, washout, dt, head=None, hold=True, torque_limit=None,
+    ranges=None, source="simulated"). reset(force, rate) to the first sample (trim); push(force, rate)
+    each next sample, returning the samples completed (a list of dicts; the washout answers sample k
+    when it receives sample k + 1, so a push completes the sample `latency` before it); finish() at the
+    end. With source="measured", push_measured(force, rate, u, u_dot, u_ddot) or push_cranks(force,
+    rate, beta, beta_dot) give the platform's state at the sample the push completes. run(force, rate)
+    is reset, every push and finish over (N, 3) series in one call (GIL released).
+    """
+    @typing.overload
+    def __init__(self, platform: Platform, controller: Controller, washout: ClassicalWashout, dt: typing.SupportsFloat | typing.SupportsIndex, head: typing.Any = None, hold: bool = True, torque_limit: typing.Any = None, ranges: typing.Any = None, source: str = 'simulated') -> None:
+        ...
+    @typing.overload
+    def __init__(self, platform: Platform, controller: Controller, washout: MPCWashout, dt: typing.SupportsFloat | typing.SupportsIndex, head: typing.Any = None, hold: bool = True, torque_limit: typing.Any = None, ranges: typing.Any = None, source: str = 'simulated') -> None:
+        """
+        The same with the model-predictive washout (MPCWashout, mpc.hpp) as the pipeline's washout: its QP solved
+        every control period; with lookahead, run() hands it the recorded future.
+        """
+    def finish(self) -> list:
+        """
+        No more samples (simulated platform): the samples completed.
+        """
+    def finish_cranks(self, beta: typing.Any, beta_dot: typing.Any) -> list:
+        """
+        No more samples, with the measured crank angles at the last.
+        """
+    def finish_measured(self, u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any) -> list:
+        """
+        No more samples, with the measured state at the last.
+        """
+    def push(self, specific_force: typing.Any, angular_velocity: typing.Any) -> list:
+        """
+        The next aircraft sample (simulated platform): the samples completed, as dicts.
+        """
+    def push_cranks(self, specific_force: typing.Any, angular_velocity: typing.Any, beta: typing.Any, beta_dot: typing.Any) -> list:
+        """
+        The next aircraft sample with the measured crank angles and rates [rad, rad/s] at the sample it completes.
+        """
+    def push_measured(self, specific_force: typing.Any, angular_velocity: typing.Any, u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any) -> list:
+        """
+        The next aircraft sample with the measured platform state at the sample it completes.
+        """
+    def reset(self, specific_force: typing.Any, angular_velocity: typing.Any) -> None:
+        """
+        Start a run at the first sample (trim): the filters in steady state, the platform at rest at u_d(0).
+        """
+    def run(self, specific_force: typing.Any, angular_velocity: typing.Any) -> dict:
+        """
+        reset, push and finish over (N, 3) series in one call (GIL released): a dict of every series, the
+        status, failure_time, failed_axis (index or None), message and metrics.
+        """
+    @property
+    def ended(self) -> bool:
+        """
+        The run finished or failed.
+        """
+    @property
+    def failed_axis(self) -> typing.Any:
+        """
+        The pose axis that ran out (POSE_AXES), or None while ok.
+        """
+    @property
+    def failure_time(self) -> float:
+        ...
+    @property
+    def latency(self) -> int:
+        """
+        Pushes between a sample and its output: 1, or 2 (simulated, hold=False).
+        """
+    @property
+    def message(self) -> str:
+        ...
+    @property
+    def metrics(self) -> dict:
+        """
+        The metrics of the samples output so far (a dict; cost inf after a failure).
+        """
+    @property
+    def mpc_counters(self) -> typing.Any:
+        """
+        The model-predictive washout's solve counters (a dict; None for the classical washout).
+        """
+    @property
+    def pushed(self) -> int:
+        """
+        Samples accepted since reset.
+        """
+    @property
+    def ranges(self) -> numpy.ndarray:
+        ...
+    @property
+    def samples(self) -> int:
+        """
+        Samples output since reset.
+        """
+    @property
+    def status(self) -> str:
+        """
+        'ok', or why the platform could not follow: 'workspace', 'singular', 'diverged', 'error_bound'.
+        """
+def _cueing_batch(plant: Platform, model: Platform, controller: Controller, washout_rows: typing.Any, controller_rows: typing.Any, motions: list, dt: typing.SupportsFloat | typing.SupportsIndex, head: typing.Any = None, hold: bool = True, torque_limit: typing.Any = None, ranges: typing.Any = None, threads: typing.SupportsInt | typing.SupportsIndex = 0, lanes: typing.SupportsInt | typing.SupportsIndex = -1) -> dict:
+    """
+    The cueing cost of every washout row (N, 32) (and controller row (N, G), or None for the controller's
+    gains) on every motion (a list of (force, rate) (n_j, 3) pairs at dt): a dict of cost (N, M) (inf for a
+    failed run or a refused row), status (N lists of M str) and refused (N,). C++ threads, GIL released.
+    """
 def _head_motion_sample(u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any, head: typing.Any, gravity: typing.SupportsFloat | typing.SupportsIndex) -> tuple[numpy.ndarray, numpy.ndarray]:
     """
     The C++ head motion of one sample (mpc.hpp): (specific force (3,), angular velocity (3,)), pilot's frame.
@@ -929,6 +1254,10 @@ def cueing_metrics(dt: typing.SupportsFloat | typing.SupportsIndex, perceived_ai
     The metrics of a run (cueing.hpp's CueingScore) over (N, 6) series at step dt: a dict of rms_error,
     false_cue_time, correlation, workspace_used, peak_torque (6,), duration, cost, samples.
     """
+def decode_command_packet(data: bytes) -> typing.Any:
+    """
+    The C++ decoder of a command packet (a dict), or None for a wrong size, magic or version.
+    """
 def estimate_count(name: str) -> int:
     """
     Columns of SimulationResult.estimates for controller `name`.
@@ -949,9 +1278,21 @@ def loop_defaults() -> dict:
     """
     The closed loop's defaults (LoopSettings): t_span [s], dt [s], hold, error_bound [m], max_series_bytes.
     """
+def motion_settings_defaults() -> dict:
+    """
+    The motion computer's default settings, by the keyword names MotionComputer takes.
+    """
 def otolith_state_space() -> tuple:
     """
     The otolith model K (1 + tau_a s) / ((1 + tau_L s)(1 + tau_S s)) as (A (2, 2), B (2, 1), C (1, 2), D): x' = A x + B f, perceived = C x + D f (vestibular.hpp).
+    """
+def parse_fgnetfdm(data: bytes) -> tuple:
+    """
+    Parse a FlightGear native FDM packet (v24) into an MDA sample at the pilot's head (pilot's frame, SI): (reason, sample dict or None).
+    """
+def parse_host_packet(data: bytes) -> tuple:
+    """
+    Parse a hexapilot input packet: (reason, sample dict or None); reason 'ok' or why it was refused.
     """
 def payload_parameter_names() -> list[str]:
     ...
@@ -989,7 +1330,14 @@ def workspace_ranges(platform: Platform, tolerance: typing.SupportsFloat | typin
     """
 CANAL: dict = {'T_L': (6.1, 5.3, 10.2), 'T_S': 0.1, 'T_a': 30.0}
 CHANNELS: tuple = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
+COMMAND_PACKET_SIZE: int = 608
+ENVELOPE_LIMITS: tuple = ('none', 'workspace', 'crank_angle', 'crank_rate', 'rod_angle', 'torque')
+FAULT_CAUSES: tuple = ('none', 'envelope', 'overrun', 'adapter', 'diverged')
+FGNETFDM_SIZE: int = 408
+HOST_PACKET_SIZE: int = 120
+MOTION_STATES: tuple = ('settled', 'engaging', 'engaged', 'parking', 'fault')
 OTOLITH: dict = {'K': 0.4, 'tau_a': 13.2, 'tau_L': 5.33, 'tau_S': 0.66}
+PACKET_REASONS: tuple = ('ok', 'size', 'magic', 'version', 'mode', 'nonfinite', 'range', 'sequence', 'duplicate', 'flood')
 POSE_AXES: tuple = ('x (surge)', 'y (sway)', 'z (heave)', 'theta (pitch)', 'phi (roll)', 'psi (yaw)')
-THRESHOLDS: tuple = (0.17, 0.17, 0.28, 0.05235987755982989, 0.06283185307179587, 0.04537856055185257)
+THRESHOLDS: tuple = (0.063, 0.057, 0.154, 0.03560471674068432, 0.03612831551628262, 0.026179938779914945)
 __version__: str

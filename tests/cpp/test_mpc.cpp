@@ -12,6 +12,8 @@
 #include "common.hpp"
 #include "hexapilot/cueing.hpp"
 #include "hexapilot/mpc.hpp"
+#include "hexapilot/pipeline.hpp"
+#include "hexapilot/preset.hpp"
 #include "hexapilot/vestibular.hpp"
 
 namespace hexapilot::test {
@@ -62,7 +64,7 @@ TEST(Mpc, ParametersAreValidatedNamingTheField) {
 }
 
 TEST(Mpc, LegReachClosesExactlyWhereInverseKinematicsDoes) {
-  for (const Params& par : {Params(), full_scale_params()}) {
+  for (const Params& par : {preset("prototype").params, preset("full_scale").params}) {
     const Platform p(par);
     const double scale = par.crank_length / Params().crank_length;
     std::mt19937 rng(3);
@@ -312,7 +314,7 @@ TEST(Mpc, UnboundedWorkspaceFollowsTheAircraft) {
 // the workspace (inverse kinematics closes, with the legs' reach below 1), also across the few solves
 // that fail and give the safe command.
 TEST(Mpc, SmallWorkspaceConstraintsHold) {
-  for (const Params& par : {Params(), full_scale_params()}) {
+  for (const Params& par : {preset("prototype").params, preset("full_scale").params}) {
     const Platform p(par);
     const MpcParams mp;
     const double dt = 0.01;
@@ -367,6 +369,36 @@ TEST(Mpc, WashoutInterfaceMatchesTheSeriesAndClones) {
     EXPECT_EQ(copy->step(bad, d), StageStatus::non_finite_input);  // refused, state unchanged
     ASSERT_EQ(copy->step(sample(k + 1), d), StageStatus::ok);
     EXPECT_LT((Vec6(d.u) - Vec6(r.s.u.row(k).transpose())).cwiseAbs().maxCoeff(), 1e-3) << k;
+  }
+}
+
+// The MPC as the cueing pipeline's washout (one code path: cue() runs this): the pipeline's
+// reference is the washout's series run sample for sample, and the closed loop on the plant follows
+// it inside the workspace on both presets (the run's status stays ok, every achieved pose closes).
+TEST(Mpc, IsThePipelinesWashoutOnBothPresets) {
+  for (const char* name : {"prototype", "full_scale"}) {
+    const Platform p(preset(name));
+    MpcParams mp;
+    const double dt = 0.002;
+    const int n = 2500;  // 5 s
+    SeriesRun r = run_smooth(p, mp, dt, n, 1.0);
+    PipelineSettings s;
+    s.loop.dt = dt;
+    CueingPipeline pipe(p, Controller(p, Gains()), MpcWashout(p, mp, dt, kHead), s);
+    CueingSeries out;
+    const CueingRun run = run_cueing(pipe, r.f.data(), r.w.data(), n, &out);
+    ASSERT_TRUE(run.started) << name;
+    EXPECT_EQ(run.status, RunStatus::ok) << name << ": " << run.message;
+    ASSERT_EQ(out.u_d.rows(), n);
+    EXPECT_LT((out.u_d - r.s.u).cwiseAbs().maxCoeff(), 1e-12) << name;
+    for (int k = 0; k < n; k += 50) {
+      Configuration c;
+      EXPECT_TRUE(inverse_kinematics(p, Vec6(out.u.row(k).transpose()), c)) << name << " k=" << k;
+    }
+    const auto* mpc = dynamic_cast<const MpcWashout*>(&pipe.washout());
+    ASSERT_NE(mpc, nullptr);
+    EXPECT_EQ(mpc->counters().solves, (n + 4) / 5);
+    EXPECT_EQ(mpc->counters().solver_failures, 0);
   }
 }
 

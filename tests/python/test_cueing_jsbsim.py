@@ -81,7 +81,7 @@ def test_bench_cueing_smoke(capsys, tmp_path, monkeypatch):
     spec.loader.exec_module(module)
     assert module.main(["--quick"]) == 0
     out = capsys.readouterr().out
-    assert "| washout + loop |" in out and "runs/s" in out
+    assert "| cue() |" in out and "runs/s" in out and "target at most x1.2" in out
 
 
 def test_takeoff_push_is_cued_by_a_rate_limited_nose_up_tilt(tmp_path, monkeypatch):
@@ -129,3 +129,7 @@ def test_default_washout_keeps_every_shipped_manoeuvre_in_the_workspace(
     assert r.settings["washout"] == dict(
         zip(cu.ClassicalWashout.parameter_names, map(float, cu.default_washout(preset).to_vector()))
     )
+    # ... and inside the preset's limits (docs/mechanism.md, "Limits"), every 10th sample.
+    rows = zip(r.u[::10], r.tau[::10], r.u_dot[::10])
+    worst = max(platform.leg_margins(u, tau, v).worst.max() for u, tau, v in rows)
+    assert 0.1 < worst < 1.0

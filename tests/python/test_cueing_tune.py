@@ -13,7 +13,12 @@ from hexapilot import scenario, tuning
 from hexapilot.cli import main
 from hexapilot.genes import cueing_bounds
 from hexapilot.scenario import ScenarioError
-from hexapilot.studies.cueing_tune import compare_cueing, render_cueing_report, verdict
+from hexapilot.studies.cueing_tune import (
+    compare_cueing,
+    motion_file_name,
+    render_cueing_report,
+    verdict,
+)
 from hexapilot.tuning.cueing import CueingProblem
 
 DT = 2e-3
@@ -37,13 +42,15 @@ def _motion(kind="surge", duration=2.0):
 
 
 def test_cost_equals_cue_cost():
-    """The problem's cost (shared aircraft side, threads) is cue()'s for the same washout, to the
-    bit: one chain (cueing.chain.wash and follow), its per-problem caches change nothing."""
+    """The problem's cost (the C++ batch, threads) is cue()'s for the same washout: to the bit on
+    the scalar loop (one pipeline, cueing_batch runs it), to round-off in the SIMD lanes."""
     ms = {"surge": _motion("surge"), "sway": _motion("sway")}
-    pr = CueingProblem(ms, genes=GENES, dt=DT, threads=2)
+    pr = CueingProblem(ms, genes=GENES, dt=DT, threads=2, lanes=0)
     rng = np.random.default_rng(4)
     genes = np.vstack([pr.default_genes(), rng.uniform(pr.bounds.lower, pr.bounds.upper, (3, 5))])
     per = pr.evaluate_per_motion(genes)
+    lanes = CueingProblem(ms, genes=GENES, dt=DT, threads=2).evaluate_per_motion(genes)
+    np.testing.assert_allclose(lanes, per, rtol=1e-12, atol=0)
     for i, g in enumerate(genes):
         vec = cu.ClassicalWashout().to_vector()
         names = list(cu.ClassicalWashout.parameter_names)
@@ -216,7 +223,9 @@ def test_tune_command_on_a_cueing_scenario(tmp_path, capsys):
         )
         == 0
     ), capsys.readouterr()
-    assert sorted(p.name for p in (out / "motions").iterdir()) == ["surge.csv", "sway.csv"]
+    cached = sorted(p.name for p in (out / "motions").iterdir())
+    assert cached == sorted(motion_file_name(str(f)) for f in files)
+    assert [n[: n.index("-")] for n in cached] == ["surge", "sway"]  # the stem, then the digest
     summary = json.loads((out / "cueing_report.json").read_text())
     assert [r["role"] for r in summary["manoeuvres"]] == ["tuned on", "held out"]
     assert "## Default against tuned" in (out / "REPORT.md").read_text()

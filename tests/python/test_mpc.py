@@ -16,7 +16,7 @@ G = 9.81
 def _instances(seed, count, workspace=True):
     """QPs of the MPC at random states: a random aircraft motion stepped through the washout."""
     rng = np.random.default_rng(seed)
-    platform = _core.Platform.default()
+    platform = _core.Platform.preset("prototype")
     mpc = cu.MPCWashout(workspace_constraints=workspace)
     stepper = _core.MPCStepper(mpc, platform, 0.01, cu.DEFAULT_HEAD)
     stepper.reset([0.0, 0.0, G], [0.0, 0.0, 0.0])
@@ -42,7 +42,6 @@ def _scipy_solve(q, slacks):
     H, g, C, lo, up = q["H"][:n, :n], q["g"][:n], q["C"][:, :n], q["l"], q["u"]
     lb, ub = q["lb"][:n], q["ub"][:n]
     bounds = [(a, None if b >= 1e19 else b) for a, b in zip(lb, ub)]
-    # Rows in units of their bound's width, so that SLSQP's tolerance means the same on each.
     cons = [
         {"type": "ineq", "fun": lambda z: C @ z - lo, "jac": lambda z: C},
         {"type": "ineq", "fun": lambda z: up - C @ z, "jac": lambda z: -C},
@@ -56,7 +55,13 @@ def _scipy_solve(q, slacks):
         method="SLSQP",
         options={"maxiter": 1000, "ftol": 1e-10},
     )
-    assert res.success, res.message
+    # Status 8 ("positive directional derivative for linesearch"): SLSQP stopped where its line
+    # search cannot improve in floating point, i.e. at its optimum to round-off (seen since the
+    # presets' new prototype); accepted only when that point is feasible, and the caller still
+    # compares the cost and the minimiser with ProxQP's.
+    assert res.success or res.status == 8, res.message
+    cz = C @ res.x
+    assert np.all(cz >= lo - 1e-5) and np.all(cz <= up + 1e-5), "SLSQP's point is infeasible"
     return np.concatenate([res.x, np.zeros(slacks)])
 
 
@@ -138,13 +143,13 @@ def test_cue_takes_the_mpc_and_stays_inside_on_both_presets():
 def test_small_workspace_holds_in_closed_loop_on_every_manoeuvre(manoeuvre):
     pytest.importorskip("jsbsim")
     motion = cu.fly("f16", manoeuvre, duration=6.0)
-    r = cu.cue(motion, washout=cu.MPCWashout(), platform=_core.Platform.default())
+    r = cu.cue(motion, washout=cu.MPCWashout(), platform=_core.Platform.preset("prototype"))
     assert r.status == "ok", r.message
     # A failed solve gives the safe command and is counted: rare.
     mpc = r.settings["mpc"]
     assert mpc["solver_failures"] <= mpc["solves"] // 100
     for u in r.u[:: max(1, r.u.shape[0] // 400)]:
-        _core.Platform.default().inverse_kinematics(u)  # raises outside the workspace
+        _core.Platform.preset("prototype").inverse_kinematics(u)  # raises outside the workspace
 
 
 def test_cli_cue_runs_the_mpc(tmp_path, capsys):
@@ -161,3 +166,126 @@ def test_cli_cue_runs_the_mpc(tmp_path, capsys):
     meta = json.loads((out / "metrics.json").read_text())
     assert meta["status"] == "ok"
     assert main([*args, "--overwrite", "--set", "hp_frequency_x=5"]) == 2  # not an MPC parameter
+
+
+# --- One code path: the MPC as the pipeline's washout --------------------------------------------
+
+
+def test_the_pipeline_stepped_by_hand_with_the_mpc_is_cue():
+    """cue() with an MPCWashout is the pipeline's run; pushing the samples one at a time from
+    Python gives the same series (streaming equals batch, the MPC inside)."""
+    motion = _surge(n=400)
+    platform = _core.Platform.preset("prototype")
+    r = cu.cue(motion, washout=cu.MPCWashout(), platform=platform)
+    _, f, w = motion.resample(1e-3)
+    p = cu.Pipeline(platform, cu.MPCWashout(), dt=1e-3)
+    p.reset(f[0], w[0])
+    out = []
+    for k in range(1, len(f)):
+        out += p.push(f[k], w[k])
+    out += p.finish()
+    assert len(out) == r.t.size
+    np.testing.assert_array_equal(np.array([s["u"] for s in out]), r.u)
+    np.testing.assert_array_equal(np.array([s["u_d"] for s in out]), r.u_d)
+    assert p.metrics.cost == r.metrics.cost
+    assert p.mpc_counters["solves"] == r.settings["mpc"]["solves"] == -(-len(f) // 10)
+
+
+def _step(t_step=1.0, n=3001, dt=1e-3, push=1.5):
+    t = np.arange(n) * dt
+    f = np.tile([0.0, 0.0, G], (n, 1))
+    f[t >= t_step, 0] += push
+    return cu.AircraftMotion(t, f, np.zeros((n, 3)), source={"made": "step"})
+
+
+def test_lookahead_sees_the_recorded_future_and_the_held_mpc_does_not():
+    """A surge step at t = 1 s: with the recorded future the platform moves before it (the
+    horizon is longer than the time to the step); with the future held constant it cannot."""
+    motion = _step()
+    platform = _core.Platform.preset("full_scale")
+    held = cu.cue(motion, washout=cu.MPCWashout(), platform=platform)
+    ahead = cu.cue(motion, washout=cu.MPCWashout(lookahead=True), platform=platform)
+    assert held.ok and ahead.ok
+    before = held.t < 0.99
+    home = platform.home_pose
+    assert np.abs(held.u_d[before] - home).max() < 1e-9  # trim: nothing to do before the step
+    assert np.abs(ahead.u_d[before, 0] - home[0]).max() > 1e-3  # already moving [m]
+    # knowing the step, the perceived error is smaller
+    assert ahead.metrics.cost < held.metrics.cost
+    assert ahead.settings["washout"]["lookahead"] == 1.0
+
+
+def test_transport_delay_and_omct_take_the_mpc():
+    from hexapilot.cueing.omct import omct_point, point_samples
+
+    platform = _core.Platform.preset("full_scale")
+    mpc = cu.MPCWashout()
+    d = cu.transport_delay(platform, mpc, duration=1.5)
+    assert d.settings["washout_kind"] == "mpc"
+    for a in d.axes:
+        assert a.status in ("ok", "no_response"), a
+        if a.status == "ok":
+            # the platform follows the plan after it is made: never before the step, and the
+            # held future cannot lead it
+            assert 0.0 <= a.command_delay <= a.delay < 0.3
+    # the OMCT's default step divides the control period; a point runs and is followed
+    step = point_samples(2.5, None, 1.0, 10.0, 2, mpc.control_period)[0]
+    assert mpc.control_period / step == pytest.approx(round(mpc.control_period / step))
+    pt = omct_point("surge", 2.5, platform=platform, washout=mpc, settle_time=2.0, fit_periods=1)
+    assert pt.status in ("ok", "tilt_rate_limited") and np.isfinite(pt.gain), pt
+    with pytest.raises(ValueError, match="control_period"):
+        cu.cue(_step(n=200), washout=mpc, platform=platform, dt=3e-3)
+
+
+def test_mpc_goals_follow_the_stated_criteria():
+    from hexapilot.studies.cue_all import mpc_goals
+
+    def m(cost, used, errors, status="ok"):
+        return {
+            "cost": cost,
+            "workspace_used": used,
+            "rms_error_per_channel": errors,
+            "status": status,
+        }
+
+    big, small = [0.9] * 6, [0.4] * 6
+    tuned = m(1.0, 0.3, big)
+    g = mpc_goals(tuned, m(0.6, 0.7, big), m(0.5, 0.7, big))
+    assert (g["cost"], g["cost_lookahead"], g["range"], g["workspace"]) == ("yes",) * 4
+    assert g["cost_ratio"] == pytest.approx(0.6)
+    g = mpc_goals(tuned, m(0.61, 0.69, small), m(0.7, 0.5, big, "workspace"))
+    assert (g["cost"], g["cost_lookahead"], g["range"], g["workspace"]) == ("no", "no", "yes", "no")
+    g = mpc_goals(tuned, m(float("inf"), 0.69, [0.4] * 5 + [0.5], "workspace"), m(0.1, 1, big))
+    assert (g["cost"], g["range"], g["workspace"]) == ("no", "no", "no")
+
+
+def test_cue_all_with_the_mpc_writes_the_comparison(tmp_path, capsys):
+    """`cue-all --mpc` with a tiny GA: the four washouts, the goals and the table."""
+    pytest.importorskip("jsbsim")
+    from hexapilot.cli import main
+
+    out = tmp_path / "all"
+    argv = ["cue-all", "--out", str(out), "--quick", "--no-progress", "--no-plots", "--mpc"]
+    argv += ["--platform", "full_scale", "--manoeuvres", "f16/doublet", "--duration", "2"]
+    argv += ["--population", "2", "--generations", "0"]
+    assert main(argv) == 0, capsys.readouterr()
+    (row,) = json.loads((out / "cue_all.json").read_text())["rows"]
+    # the MPC columns are cue()'s, run again here on the recorded motion
+    motion = cu.AircraftMotion.from_csv(next((out / "motions").iterdir()))
+    platform = _core.Platform.preset("full_scale")
+    for key, ahead in (("mpc", False), ("mpc_lookahead", True)):
+        r = cu.cue(motion, washout=cu.MPCWashout(lookahead=ahead), platform=platform, dt=0.002)
+        assert row[key]["cost"] == pytest.approx(r.metrics.cost, rel=1e-12)
+        assert row[key]["status"] == r.status
+    g = row["goals"]
+    assert g["cost"] == ("yes" if row["mpc"]["cost"] <= 0.6 * row["tuned"]["cost"] else "no")
+    text = (out / "REPORT.md").read_text()
+    assert "| classical default | classical tuned | MPC | MPC look-ahead |" in text
+    assert "| f16/doublet | full_scale |" in text
+    lines = (out / "cue_all_mpc.csv").read_text().splitlines()
+    assert [ln.split(",")[2] for ln in lines if ln.startswith("f16/doublet")] == [
+        "default",
+        "tuned",
+        "mpc",
+        "mpc_lookahead",
+    ]

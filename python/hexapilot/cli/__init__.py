@@ -1,5 +1,5 @@
 """The ``hexapilot`` command line: simulate, tune, reproduce, animate, export-mjcf, scenarios, fly, cue,
-cue-all, omct.
+cue-all, omct, view.
 
 Every command that writes results writes a run folder: the scenario used (``config.toml``),
 results as CSV / npz / JSON, figures as PNG, and ``manifest.json`` last (with ``status``).
@@ -28,8 +28,11 @@ from hexapilot.cli import (
     omct,
     reproduce,
     scenarios,
+    send,
+    serve,
     simulate,
     tune,
+    view,
 )
 from hexapilot.cli.options import CliError, eprint
 from hexapilot.io import RunFolderError, version
@@ -51,7 +54,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ap.add_argument("--version", action="version", version=f"hexapilot {version()}")
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")
-    for command in (simulate, tune, reproduce, animate, export_mjcf, scenarios, cue, cue_all, omct):
+    for command in (
+        simulate,
+        tune,
+        reproduce,
+        animate,
+        export_mjcf,
+        scenarios,
+        cue,
+        cue_all,
+        omct,
+        serve,
+        send,
+        view,
+    ):
         command.register(sub)  # fly and cue come from cli/cue.py (docs/cueing.md)
     return ap
 
@@ -117,6 +133,8 @@ def _run_folder_message(exc: RunFolderError) -> str:
         return f"{exc} (use --overwrite to replace it)"
     if exc.reason == "not_run_folder":
         return f"--overwrite: {exc}"
+    if exc.reason == "inside_run":
+        return f"--out: {exc}; choose a folder outside it"
     if exc.reason == "locked":
         return f"{exc}; wait for it to finish or choose another --out"
     return str(exc)

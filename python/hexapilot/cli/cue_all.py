@@ -49,6 +49,13 @@ def register(sub) -> None:
         metavar="NAME",
         help=f"platform presets ({', '.join(Platform.preset_names)}; default all)",
     )
+    p.add_argument(
+        "--mpc",
+        action="store_true",
+        help="add the model-predictive washout (MPCWashout's defaults), its future held and "
+        "recorded (look-ahead), and its goals against the tuned classical washout; writes "
+        "cue_all_mpc.csv too",
+    )
     p.add_argument("--threads", type=int, metavar="N", help="evaluation threads")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.add_argument("--no-plots", action="store_true", help="skip the figure")
@@ -74,9 +81,9 @@ def cmd_cue_all(args) -> int:
     import tempfile
 
     from hexapilot import plots as base_plots
-    from hexapilot._core import Platform
+    from hexapilot._core import MPCWashout, Platform
     from hexapilot.plots import cueing as cueing_plots
-    from hexapilot.scenario import load_scenario
+    from hexapilot.scenario import MAX_POPULATION, load_scenario
     from hexapilot.studies import cue_all
     from hexapilot.studies.cue_all import SETTINGS_SCENARIO
 
@@ -97,11 +104,20 @@ def cmd_cue_all(args) -> int:
     ):
         if value is not None and value < least:
             raise ValueError(f"{option}: must be >= {least}, got {value}")
+    if settings["population"] is not None and settings["population"] > MAX_POPULATION:
+        raise ValueError(
+            f"--population: at most {MAX_POPULATION} (the scenarios' cap, "
+            f"HEXAPILOT_MAX_POPULATION), got {settings['population']}"
+        )
     duration = args.duration if args.duration is not None else quick.get("duration")
     if duration is not None and not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"--duration: must be > 0 s, got {duration}")
-    platforms = list(dict.fromkeys(args.platform or Platform.preset_names))
-    names = args.manoeuvres or cue_all.shipped_manoeuvres()
+    platforms = list(args.platform or Platform.preset_names)
+    names = list(args.manoeuvres or cue_all.shipped_manoeuvres())
+    for option, given in (("--platform", platforms), ("--manoeuvres", names)):
+        twice = sorted({x for x in given if given.count(x) > 1})
+        if twice:
+            raise ValueError(f"{option}: {', '.join(twice)} given more than once")
     for n in names:
         a, _, m = n.partition("/")
         if a not in AIRCRAFT or m not in MANOEUVRES:
@@ -111,6 +127,7 @@ def cmd_cue_all(args) -> int:
             )
     params = {
         "quick": args.quick,
+        "mpc": args.mpc,
         "platforms": platforms,
         "manoeuvres": names,
         "duration": duration,
@@ -125,14 +142,22 @@ def cmd_cue_all(args) -> int:
                 platforms,
                 threads=args.threads,
                 progress=not args.no_progress,
+                mpc=MPCWashout() if args.mpc else None,
                 **settings,
             )
             from hexapilot.studies.cueing_tune import MOTIONS_FOLDER
 
             for f in Path(tmp).iterdir():
-                run.path(MOTIONS_FOLDER, f.name).write_bytes(f.read_bytes())
+                hio.write_atomic(run.path(MOTIONS_FOLDER, f.name), f.read_bytes())
         hio.write_json(run.path("cue_all.json"), summary.as_dict(), meta)
         hio.write_csv(run.path("cue_all.csv"), cue_all.CSV_HEADER, cue_all.csv_rows(summary), meta)
+        if args.mpc:
+            hio.write_csv(
+                run.path("cue_all_mpc.csv"),
+                cue_all.MPC_CSV_HEADER,
+                cue_all.mpc_csv_rows(summary),
+                meta,
+            )
         figure = None
         if not args.no_plots:
             base_plots.save_figure(cueing_plots.plot_costs(summary), run.path("cost.png"), meta)
@@ -145,5 +170,12 @@ def cmd_cue_all(args) -> int:
             f"({r.default['status']})  tuned {r.tuned['cost']:.4g} ({r.tuned['status']})  "
             f"better {r.verdict}"
         )
+        if r.goals is not None:
+            g = r.goals
+            print(
+                f"{'':<14} {'':<10} MPC {r.mpc['cost']:.4g} ({r.mpc['status']})  look-ahead "
+                f"{r.mpc_lookahead['cost']:.4g}  goals: cost {g['cost']}, range {g['range']}, "
+                f"workspace {g['workspace']}"
+            )
     print(f"wrote {out}/REPORT.md")
     return 0

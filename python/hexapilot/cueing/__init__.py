@@ -1,16 +1,13 @@
 """Motion cueing: an aircraft's motion, through a washout (classical or model-predictive) and the
-closed loop, to what the pilot perceives on the platform (docs/cueing.md)."""
+closed loop, to what the pilot perceives on the platform, one C++ pipeline stepped a sample at a
+time (docs/cueing.md)."""
 
 from hexapilot._core import ClassicalWashout, MPCWashout  # noqa: F401
 from hexapilot.cueing.chain import (  # noqa: F401
-    PRESET_WASHOUTS,
     CueingResult,
     cue,
     default_controller,
     default_washout,
-    mpc_summary,
-    platform_preset,
-    wash,
     washout_settings,
     workspace_ranges,
 )
@@ -30,3 +27,4 @@ from hexapilot.cueing.omct import (  # noqa: F401
     run_omct,
 )
 from hexapilot.cueing.perception import CHANNELS, THRESHOLDS, perceive  # noqa: F401
+from hexapilot.cueing.pipeline import Pipeline  # noqa: F401

@@ -1,5 +1,8 @@
-"""The whole chain: aircraft motion -> classical washout (C++) -> closed loop (C++) -> the motion at
-the pilot's head -> vestibular models -> metrics (docs/cueing.md)."""
+"""The whole chain: aircraft motion -> washout (classical or model-predictive) -> closed loop -> the motion at the pilot's
+head -> vestibular models -> metrics, one C++ pipeline stepped a sample at a time
+(cpp/include/hexapilot/pipeline.hpp; docs/cueing.md, "The pipeline"). :func:`cue` runs it over a
+recorded motion; :class:`hexapilot.cueing.pipeline.Pipeline` steps it from Python and
+:class:`hexapilot.tuning.cueing.CueingProblem` runs its C++ batch."""
 
 from __future__ import annotations
 
@@ -8,74 +11,102 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hexapilot import _core
-from hexapilot.controllers import CTC
-from hexapilot.cueing.head import DEFAULT_HEAD, head_motion
-from hexapilot.cueing.metrics import POSE_AXES, CueingMetrics, cueing_metrics
+from hexapilot.controllers import controller_from_genes
+from hexapilot.cueing.head import DEFAULT_HEAD
+from hexapilot.cueing.metrics import POSE_AXES, CueingMetrics
 from hexapilot.cueing.motion import AircraftMotion
-from hexapilot.cueing.perception import perceive
-from hexapilot.simulation import LOOP_DEFAULTS, simulate
+from hexapilot.simulation import LOOP_DEFAULTS
 
-#: The default controller: CTC with kv = 60 /s, kp = 900 /s^2 on every axis (critically damped
-#: error dynamics at 30 rad/s, the gains of the C++ loop tests).
-DEFAULT_GAINS = {"kv": 60.0, "kp": 900.0}
-
-
-def default_controller(platform):
-    """CTC with :data:`DEFAULT_GAINS` on the platform as its own model."""
-    return CTC(platform, [DEFAULT_GAINS["kv"]] * 6, [DEFAULT_GAINS["kp"]] * 6)
-
-
-#: Washout defaults per platform preset (docs/cueing.md, "Defaults per platform"): keyword
-#: arguments over ``ClassicalWashout()``'s own defaults, which are the prototype's. The
-#: full-scale platform has four times the travel, so it takes the published full-size starting
-#: point w_n = 2.5 rad/s, lower break frequencies, more of the force and a 15 deg tilt limit.
-PRESET_WASHOUTS = {
-    "prototype": {},
-    "full_scale": {
-        "force_scale": [0.7, 0.7, 0.7],
-        "force_limit": [4.0, 4.0, 4.0],
-        "hp_frequency": [2.5, 2.5, 3.0],
-        "hp_break": [0.5, 0.5, 1.0],
-        "tilt_limit": float(np.radians(15.0)),
-    },
+#: The washout's angles and angular rates [rad, rad/s], by their flat names
+#: (``ClassicalWashout.parameter_names``): the command line takes them and reports show them in
+#: degrees and deg/s (docs/cli.md); everything else is SI everywhere.
+ANGLE_PARAMETERS = {
+    "tilt_limit": "deg",
+    "tilt_rate_limit": "deg/s",
+    "rate_limit_roll": "deg/s",
+    "rate_limit_pitch": "deg/s",
+    "rate_limit_yaw": "deg/s",
 }
 
 
-def platform_preset(platform) -> str | None:
-    """The name of the preset whose every parameter equals ``platform``'s, or None.
+def default_controller(platform):
+    """The cueing's controller on ``platform``: its preset's (:class:`~hexapilot.Preset`).
+
+    The kind and gains come from the C++ preset record of ``platform.preset_name`` (CTC with
+    kv = 60 1/s, kp = 900 1/s^2 on both presets), with the platform as the controller's model.
 
     Parameters
     ----------
     platform : Platform
     """
-    d = platform.to_dict()
-    for name in _core.Platform.preset_names:
-        if _core.Platform.preset(name).to_dict() == d:
-            return name
-    return None
+    rec = _core.Preset(platform.preset_name)
+    return controller_from_genes(rec.controller, platform, rec.controller_genes)
 
 
 def default_washout(platform=None):
-    """The default washout for a platform: its preset's (:data:`PRESET_WASHOUTS`).
+    """The default washout for a platform: its preset's (docs/cueing.md, "Defaults per platform").
 
     Parameters
     ----------
     platform : Platform or str, optional
-        A Platform, or a preset's name; default (None) the prototype. A Platform that equals no
-        preset gets ``ClassicalWashout()`` (the prototype's defaults).
+        A Platform (its ``preset_name`` picks the record, whatever its parameters), or a preset's
+        name; default (None) the prototype.
 
     Returns
     -------
     ClassicalWashout
+        A copy of the C++ preset record's washout.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown preset name (``.parameter`` is "preset").
     """
     if platform is None:
         name = "prototype"
     elif isinstance(platform, str):
         name = platform
-        _core.Platform.preset(name)  # an unknown name is a ParameterError naming it
     else:
-        name = platform_preset(platform) or "prototype"
-    return _core.ClassicalWashout(**PRESET_WASHOUTS[name])
+        name = platform.preset_name
+    return _core.Preset(name).washout
+
+
+#: The washouts the pipeline takes (the C++ core's ``Washout`` implementations).
+WASHOUT_TYPES = (_core.ClassicalWashout, _core.MPCWashout)
+
+
+def check_washout(washout):
+    """A copy of ``washout`` (a snapshot), or TypeError unless a ClassicalWashout or an MPCWashout.
+
+    Parameters
+    ----------
+    washout : ClassicalWashout or MPCWashout
+    """
+    if not isinstance(washout, WASHOUT_TYPES):
+        raise TypeError(
+            f"washout must be a ClassicalWashout or an MPCWashout, got {type(washout).__name__}"
+        )
+    return washout.copy()
+
+
+def washout_kind(washout) -> str:
+    """``"mpc"`` for an MPCWashout, ``"classical"`` for a ClassicalWashout.
+
+    Parameters
+    ----------
+    washout : ClassicalWashout or MPCWashout
+    """
+    return "mpc" if isinstance(washout, _core.MPCWashout) else "classical"
+
+
+def washout_settings(washout) -> dict:
+    """A washout's parameters as a flat {name: float} (its ``parameter_names`` and ``to_vector``).
+
+    Parameters
+    ----------
+    washout : ClassicalWashout or MPCWashout
+    """
+    return dict(zip(type(washout).parameter_names, map(float, washout.to_vector())))
 
 
 def workspace_ranges(platform, tol: float = 1e-4) -> np.ndarray:
@@ -95,6 +126,171 @@ def workspace_ranges(platform, tol: float = 1e-4) -> np.ndarray:
     ndarray (6, 2)
     """
     return _core.workspace_ranges(platform, tol)
+
+
+#: What one sample costs through the whole chain: the peak resident memory of :func:`cue`
+#: measured over 1e5 and 4e5 samples was 1.43 kB a sample (resampled motion, washout, loop
+#: series, head motion, both perceptions, the result); docs/cueing.md, "Memory".
+CHAIN_BYTES_PER_SAMPLE = 1500
+#: The most samples one run of the chain takes (2 GiB of it), refused before anything is
+#: computed: 24 minutes at 1 kHz.
+MAX_CHAIN_SAMPLES = 2 * 1024**3 // CHAIN_BYTES_PER_SAMPLE
+
+
+def _of_type(value, kind, name: str = "platform"):
+    if not isinstance(value, kind):
+        raise TypeError(f"{name} must be a {kind.__name__}, got {type(value).__name__}")
+    return value
+
+
+def check_step(dt, name: str = "dt") -> float:
+    """``dt`` as a float, or ValueError naming ``name`` unless finite and > 0.
+
+    Parameters
+    ----------
+    dt : float
+        The step [s].
+    name : str
+        What to call it in the message (an option's name at the command line).
+    """
+    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating, np.integer)):
+        raise TypeError(f"{name} must be a number of seconds, got {type(dt).__name__}")
+    if not (np.isfinite(dt) and dt > 0.0):
+        raise ValueError(f"{name} must be > 0 s, got {dt}")
+    return float(dt)
+
+
+def chain_samples(duration: float, dt: float) -> int:
+    """Samples of a run of the chain over ``duration`` at ``dt`` (those of
+    :meth:`AircraftMotion.resample`).
+
+    Parameters
+    ----------
+    duration : float
+        The motion's length [s].
+    dt : float
+        The step [s].
+    """
+    return int(np.floor(duration / dt + 1e-9)) + 1
+
+
+def check_chain_samples(duration: float, dt: float, dt_name: str = "dt") -> int:
+    """The run's sample count, or ValueError (before anything is computed) above
+    :data:`MAX_CHAIN_SAMPLES`, naming ``dt_name`` and the step that would do.
+
+    Parameters
+    ----------
+    duration : float
+        The motion's length [s].
+    dt : float
+        The step [s].
+    dt_name : str
+        What to call the step in the message (``"--dt"`` at the command line).
+    """
+    n = chain_samples(duration, dt)
+    if n > MAX_CHAIN_SAMPLES:
+        raise ValueError(
+            f"{dt_name} = {dt:g} s over a {duration:g} s motion is {n:,} samples, about "
+            f"{n * CHAIN_BYTES_PER_SAMPLE / 2**30:.3g} GiB through the cueing chain; at most "
+            f"{MAX_CHAIN_SAMPLES:,} (2 GiB): take {dt_name} of at least "
+            f"{duration / (MAX_CHAIN_SAMPLES - 1):.3g} s or a shorter motion"
+        )
+    return n
+
+
+def check_run(motion: AircraftMotion, washout, dt, dt_name: str = "dt") -> float:
+    """What the chain would refuse of a run, refused before anything is computed: the step
+    (:func:`check_step`), the sample count (:func:`check_chain_samples`) and a step longer than
+    the washout's tilt servo time (classical) or that does not divide its control period (MPC).
+    Returns the step as a float.
+
+    Parameters
+    ----------
+    motion : AircraftMotion
+        The aircraft's motion.
+    washout : ClassicalWashout or MPCWashout
+        The washout.
+    dt : float
+        The step [s].
+    dt_name : str
+        What to call the step in the messages (``"--dt"`` at the command line).
+    """
+    dt = check_step(dt, dt_name)
+    check_chain_samples(motion.duration, dt, dt_name)
+    if isinstance(washout, _core.MPCWashout):
+        ratio = washout.control_period / dt
+        if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise ValueError(
+                f"{dt_name} = {dt:g} s does not divide the MPC's control_period, "
+                f"{washout.control_period:g} s (one QP every whole number of steps)"
+            )
+        return dt
+    if dt > washout.tilt_servo_time:
+        raise ValueError(
+            f"{dt_name} = {dt:g} s is longer than the washout's tilt_servo_time, "
+            f"{washout.tilt_servo_time:g} s (the tilt servo needs 1/k_r >= dt)"
+        )
+    return dt
+
+
+def check_head(head) -> np.ndarray:
+    """The head point as a finite (3,) array [m], or ValueError naming ``head``.
+
+    Parameters
+    ----------
+    head : array_like (3,)
+        The head point in the platform's frame [m].
+    """
+    h = np.array(head, dtype=float)
+    if h.shape != (3,) or not np.all(np.isfinite(h)):
+        raise ValueError(f"head must be 3 finite numbers [m], got {head!r}")
+    return h
+
+
+def check_ranges(ranges) -> np.ndarray:
+    """Workspace ranges as a (6, 2) array with lower < 0 < upper per axis, or ValueError naming
+    the axis.
+
+    Parameters
+    ----------
+    ranges : array_like (6, 2)
+        [lower, upper] per pose axis [m, rad] (:func:`workspace_ranges`).
+    """
+    r = np.array(ranges, dtype=float)
+    if r.shape != (6, 2):
+        raise ValueError(
+            f"ranges must have shape (6, 2) (lower, upper per pose axis), got {r.shape}"
+        )
+    for axis, (lo, hi) in zip(POSE_AXES, r):
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo < 0.0 < hi):
+            raise ValueError(
+                f"ranges: the {axis} range must be finite with lower < 0 < upper, got [{lo}, {hi}]"
+            )
+    return r
+
+
+#: The series of a :class:`CueingResult`, as the core's run returns them.
+SERIES = (
+    "t",
+    "u",
+    "u_dot",
+    "u_ddot",
+    "u_d",
+    "u_d_dot",
+    "u_d_ddot",
+    "tau",
+    "aircraft_force",
+    "aircraft_rate",
+    "platform_force",
+    "platform_rate",
+    "perceived_aircraft_force",
+    "perceived_aircraft_rate",
+    "perceived_platform_force",
+    "perceived_platform_rate",
+    "tilt",
+    "tilt_rate",
+    "tilt_target",
+)
 
 
 @dataclass
@@ -169,233 +365,6 @@ class CueingResult:
         )
 
 
-@dataclass(frozen=True)
-class PreparedMotion:
-    """The aircraft's side of the chain at one step, computed once per motion and step (a
-    tuning problem keeps one per manoeuvre).
-
-    Attributes
-    ----------
-    t : ndarray (n,)
-        Sample times from 0 [s] (``AircraftMotion.resample``).
-    force, rate : ndarray (n, 3)
-        The aircraft's specific force [m/s^2] and angular velocity [rad/s] at the head, pilot's
-        frame.
-    perceived : ndarray (n, 6)
-        What the pilot would perceive of them: otolith (3), then canals (3).
-    """
-
-    t: np.ndarray
-    force: np.ndarray
-    rate: np.ndarray
-    perceived: np.ndarray
-
-
-def prepare_motion(motion: AircraftMotion, dt: float) -> PreparedMotion:
-    """The aircraft's side of the chain: ``motion`` resampled at ``dt`` and perceived.
-
-    Parameters
-    ----------
-    motion : AircraftMotion
-        The aircraft's motion at the pilot's head (pilot's frame).
-    dt : float
-        The step [s].
-    """
-    tk, f, w = motion.resample(dt)
-    perceived = np.hstack(perceive(tk, f, w)) if tk.size >= 2 else np.zeros((tk.size, 6))
-    return PreparedMotion(t=tk, force=f, rate=w, perceived=perceived)
-
-
-def wash(
-    prepared: PreparedMotion, washout, platform, dt: float, home: np.ndarray, head=None
-) -> dict:
-    """The washout (C++, classical or model-predictive) on the prepared motion: its sampled
-    reference and tilt.
-
-    Parameters
-    ----------
-    prepared : PreparedMotion
-        The aircraft's side (:func:`prepare_motion`).
-    washout : ClassicalWashout or MPCWashout
-        The washout.
-    platform : Platform
-        The platform (its gravity; the MPC's workspace and prediction).
-    dt : float
-        The step [s].
-    home : ndarray (6,)
-        The platform's home pose [m, rad].
-    head : array_like (3,), optional
-        The head point in the platform's frame [m] the MPC predicts the motion at; default
-        :data:`~hexapilot.cueing.head.DEFAULT_HEAD`.
-
-    Returns
-    -------
-    dict
-        ``trajectory`` (a sampled Trajectory), ``u``, ``u_dot``, ``u_ddot`` (N, 6), ``tilt``,
-        ``tilt_rate``, ``tilt_target`` (N, 2: pitch theta, roll phi; for the MPC the reference's own
-        angles from home and the static tilt of the aircraft's force); the MPC adds its solve
-        statistics (``solve_times``, ``solve_cpu_times`` [s], ``statuses``, ``iterations``,
-        ``counters``).
-
-    Raises
-    ------
-    ValueError
-        A washout the core refuses.
-    TypeError
-        Neither a ClassicalWashout nor an MPCWashout.
-    """
-    if isinstance(washout, _core.MPCWashout):
-        head = DEFAULT_HEAD if head is None else head
-        wo = _core._mpc_washout(washout, platform, dt, prepared.force, prepared.rate, head)
-        wo["tilt"] = wo["u"][:, 3:5] - np.asarray(home, dtype=float)[3:5]
-        wo["tilt_rate"] = wo["u_dot"][:, 3:5]
-        return wo
-    if isinstance(washout, _core.ClassicalWashout):
-        return _core._washout(washout, home, platform.gravity, dt, prepared.force, prepared.rate)
-    raise TypeError(
-        f"washout must be a ClassicalWashout or an MPCWashout, got {type(washout).__name__}"
-    )
-
-
-def washout_settings(washout) -> dict:
-    """A washout's parameters as a flat {name: float} (its ``parameter_names`` and ``to_vector``).
-
-    Parameters
-    ----------
-    washout : ClassicalWashout or MPCWashout
-    """
-    return dict(zip(type(washout).parameter_names, map(float, washout.to_vector())))
-
-
-def mpc_summary(wo: dict) -> dict:
-    """The MPC's solve statistics of :func:`wash`'s result, as plain numbers.
-
-    Parameters
-    ----------
-    wo : dict
-        :func:`wash`'s result for an MPCWashout.
-
-    Returns
-    -------
-    dict
-        The counters, the statuses' counts, and the wall and CPU solve times' p50, p99 and max [s].
-    """
-    out = dict(wo["counters"])
-    for key, name in (("solve_times", "solve_time"), ("solve_cpu_times", "solve_cpu_time")):
-        t = np.asarray(wo[key])
-        out[f"{name}_p50_s"] = float(np.percentile(t, 50))
-        out[f"{name}_p99_s"] = float(np.percentile(t, 99))
-        out[f"{name}_max_s"] = float(t.max())
-    return out
-
-
-@dataclass
-class ChainRun:
-    """The platform's side of one run of the chain (:func:`follow`).
-
-    Attributes
-    ----------
-    run : SimulationResult
-        The closed loop on the washout's reference, from rest at its first pose.
-    platform_force, platform_rate : ndarray (N, 3)
-        The platform's motion at the head (from the achieved motion).
-    perceived_aircraft, perceived_platform : ndarray (N, 6)
-        Both perceived (otolith, then canals), cut at the loop's last sample.
-    metrics : CueingMetrics
-    """
-
-    run: object
-    platform_force: np.ndarray
-    platform_rate: np.ndarray
-    perceived_aircraft: np.ndarray
-    perceived_platform: np.ndarray
-    metrics: CueingMetrics
-
-
-def follow(
-    prepared: PreparedMotion,
-    wo: dict,
-    platform,
-    controller,
-    *,
-    dt: float,
-    head,
-    hold: bool,
-    torque_limit,
-    home: np.ndarray,
-    ranges: np.ndarray,
-) -> ChainRun:
-    """The closed loop (C++) on the washout's reference, the motion at the head, both
-    perceptions and the metrics: the chain after the washout, the same for :func:`cue` and a
-    tuning problem.
-
-    Parameters
-    ----------
-    prepared : PreparedMotion
-        The aircraft's side.
-    wo : dict
-        The washout's output (:func:`wash`).
-    platform : Platform
-        The plant (and by default the controller's model).
-    controller : CTC or NCT
-        The controller.
-    dt : float
-        The step [s].
-    head : array_like (3,)
-        The head point in the platform's frame [m].
-    hold : bool
-        Controller sampled and held per step.
-    torque_limit : float or (6,) or None
-        Saturate crank torques [N m].
-    home : ndarray (6,)
-        The platform's home pose [m, rad].
-    ranges : ndarray (6, 2)
-        Pure-axis workspace ranges (:func:`workspace_ranges`).
-    """
-    res = simulate(
-        platform,
-        controller,
-        wo["trajectory"],
-        t_span=(prepared.t.size - 1) * dt,
-        dt=dt,
-        start=(wo["u"][0], np.zeros(6)),
-        hold=hold,
-        torque_limit=torque_limit,
-    )
-    n = res.t.size
-    f_pl, w_pl = head_motion(platform, res.u, res.u_dot, res.u_ddot, head)
-    if n >= 2:
-        perceived_aircraft = prepared.perceived[:n]
-        perceived_platform = np.hstack(perceive(res.t, f_pl, w_pl))
-    else:
-        perceived_aircraft = np.zeros((n, 6))
-        perceived_platform = np.zeros((n, 6))
-    metrics = cueing_metrics(
-        res.t,
-        perceived_aircraft,
-        perceived_platform,
-        res.u,
-        home,
-        ranges,
-        res.tau,
-        res.status == "ok",
-    )
-    return ChainRun(res, f_pl, w_pl, perceived_aircraft, perceived_platform, metrics)
-
-
-def _shares(u_row, home, ranges):
-    d = np.asarray(u_row) - home
-    return np.where(d >= 0.0, d / ranges[:, 1], d / ranges[:, 0]), d
-
-
-def _failed_axis(u_achieved, u_commanded, home, ranges):
-    """The pose axis that ran out: the largest share of its range, achieved or commanded."""
-    sa, da = _shares(u_achieved, home, ranges)
-    sc, dc = _shares(u_commanded, home, ranges)
-    i = int(np.argmax(np.maximum(sa, sc)))
-    return POSE_AXES[i], (float(sa[i]), float(da[i])), (float(sc[i]), float(dc[i]))
-
-
 def cue(
     motion: AircraftMotion,
     washout=None,
@@ -415,10 +384,12 @@ def cue(
         The aircraft's motion at the pilot's head (pilot's frame), resampled linearly at dt.
     washout : ClassicalWashout or MPCWashout, optional
         Default :func:`default_washout` of the platform (docs/cueing.md lists the defaults and
-        their sources). An ``MPCWashout`` runs the model-predictive washout (its solve statistics
-        go to ``settings["mpc"]``).
+        their sources). An ``MPCWashout`` is the pipeline's washout in the same run
+        (model-predictive, docs/cueing.md "Model-predictive cueing"; with ``lookahead`` it reads
+        the recorded motion's future); its solve counters go to ``settings["mpc"]``.
     platform : Platform, optional
-        Default ``Platform.default()``; the plant and (by default) the controller's model.
+        Default ``Platform()`` (the prototype preset); the plant and (by default) the
+        controller's model.
     controller : CTC or NCT, optional
         Default :func:`default_controller`.
     dt : float
@@ -440,77 +411,44 @@ def cue(
     """
     if not isinstance(motion, AircraftMotion):
         raise TypeError(f"motion must be an AircraftMotion, got {type(motion).__name__}")
-    platform = _core.Platform.default() if platform is None else platform
-    washout = default_washout(platform) if washout is None else washout
-    controller = default_controller(platform) if controller is None else controller
-    if not (np.isfinite(dt) and dt > 0.0):
-        raise ValueError(f"dt must be > 0 s, got {dt}")
-    head = DEFAULT_HEAD if head is None else head
-    home = np.asarray(platform.home_pose, dtype=float)
-    ranges = workspace_ranges(platform) if ranges is None else np.asarray(ranges, dtype=float)
-
-    # The aircraft's side, the washout (C++), then the loop (C++) on its sampled reference, from
-    # rest at u_d(0), the motion at the head and both perceptions.
-    prepared = prepare_motion(motion, dt)
-    wo = wash(prepared, washout, platform, dt, home, head)
-    chain = follow(
-        prepared,
-        wo,
-        platform,
-        controller,
-        dt=dt,
-        head=head,
-        hold=hold,
-        torque_limit=torque_limit,
-        home=home,
-        ranges=ranges,
+    # Snapshots: another thread may change the platform or the washout while this runs.
+    platform = _core.Platform() if platform is None else _of_type(platform, _core.Platform).copy()
+    washout = default_washout(platform) if washout is None else check_washout(washout)
+    controller = (
+        default_controller(platform)
+        if controller is None
+        else _of_type(controller, _core.Controller, "controller")
     )
-    res = chain.run
-    n = res.t.size
-    failed_axis, message = None, res.message
-    if res.status != "ok":
-        k = min(n, prepared.t.size - 1)  # the command of the step that failed
-        failed_axis, (sa, da), (sc, dc) = _failed_axis(res.u[-1], wo["u"][k], home, ranges)
-        message = (
-            f"{res.status} at t = {res.failure_time:.3f} s: {failed_axis} ran out, at {da:+.4g} from home "
-            f"({100 * sa:.0f}% of its range) with {dc:+.4g} ({100 * sc:.0f}%) commanded; {res.message}"
-        )
+    dt = check_run(motion, washout, dt)
+    head = check_head(DEFAULT_HEAD if head is None else head)
+    ranges = workspace_ranges(platform) if ranges is None else check_ranges(ranges)
+
+    # The pipeline over the resampled motion, a sample at a time in C++: the washout, the loop
+    # from rest at u_d(0), the motion at the head, both perceptions and the metrics.
+    _, f_air, w_air = motion.resample(dt)
+    pipeline = _core.CueingPipeline(
+        platform, controller, washout, dt, head, hold, torque_limit, ranges, "simulated"
+    )
+    d = pipeline.run(f_air, w_air)
+    failed_axis = None if d["failed_axis"] is None else POSE_AXES[d["failed_axis"]]
     settings = {
         "dt": dt,
         "hold": hold,
         "head": list(map(float, head)),
-        "washout_kind": "mpc" if isinstance(washout, _core.MPCWashout) else "classical",
+        "washout_kind": washout_kind(washout),
         "washout": washout_settings(washout),
         "controller": controller.kind,
         "genes": controller.genes.tolist(),
         "source": dict(motion.source),
     }
-    if isinstance(washout, _core.MPCWashout):
-        settings["mpc"] = mpc_summary(wo)
+    if "mpc" in d:
+        settings["mpc"] = dict(d["mpc"])
     return CueingResult(
-        status=res.status,
+        status=d["status"],
         failed_axis=failed_axis,
-        message=message,
-        t=res.t,
-        u=res.u,
-        u_dot=res.u_dot,
-        u_ddot=res.u_ddot,
-        u_d=res.u_d,
-        u_d_dot=res.u_d_dot,
-        u_d_ddot=res.u_d_ddot,
-        tau=res.tau,
-        aircraft_force=prepared.force[:n],
-        aircraft_rate=prepared.rate[:n],
-        platform_force=chain.platform_force,
-        platform_rate=chain.platform_rate,
-        perceived_aircraft_force=chain.perceived_aircraft[:, :3],
-        perceived_aircraft_rate=chain.perceived_aircraft[:, 3:],
-        perceived_platform_force=chain.perceived_platform[:, :3],
-        perceived_platform_rate=chain.perceived_platform[:, 3:],
-        tilt=wo["tilt"][:n],
-        tilt_rate=wo["tilt_rate"][:n],
-        tilt_target=wo["tilt_target"][:n],
-        ranges=ranges,
-        metrics=chain.metrics,
+        message=d["message"],
+        **{k: d[k] for k in SERIES},
+        ranges=pipeline.ranges,
+        metrics=CueingMetrics.from_core(d["metrics"]),
         settings=settings,
     )

@@ -22,10 +22,13 @@ import numpy as np
 
 from hexapilot import _core
 from hexapilot.cueing.chain import (
+    MAX_CHAIN_SAMPLES,
+    check_washout,
     cue,
     default_controller,
     default_washout,
-    platform_preset,
+    washout_kind,
+    washout_settings,
     workspace_ranges,
 )
 from hexapilot.cueing.head import head_motion
@@ -235,14 +238,141 @@ class OmctResult:
 
 #: Default step: this many samples a period, within 1-5 ms.
 SAMPLES_PER_PERIOD = 2500
+#: The defaults of a point's settling and fit (:func:`omct_point`, :func:`run_omct`).
+SETTLE_PERIODS = 1.0
+SETTLE_TIME = 10.0  # [s]
+FIT_PERIODS = 2
+
+#: The fewest samples a period may have: at 2 a period (the step's Nyquist frequency) a sine
+#: aliases; 8 keep the fit's four regressors well apart.
+MIN_SAMPLES_PER_PERIOD = 8
 
 
-def _step_for(omega: float, dt: float | None) -> float:
+def _number(value, name: str, *, lower: float, inclusive: bool = True) -> float:
+    """A finite float >= (or >) lower, else TypeError / ValueError naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a number, got {type(value).__name__} {value!r}")
+    x = float(value)
+    if not np.isfinite(x) or x < lower or (x == lower and not inclusive):
+        raise ValueError(f"{name} must be {'>=' if inclusive else '>'} {lower:g}, got {value}")
+    return x
+
+
+def point_samples(
+    omega: float,
+    dt: float | None,
+    settle_periods: float,
+    settle_time: float,
+    fit_periods: int,
+    control_period: float | None = None,
+) -> tuple[float, float, float, int]:
+    """(step, fit start, duration [s], samples) of one OMCT point.
+
+    Parameters
+    ----------
+    omega : float
+        Frequency [rad/s].
+    dt, settle_periods, settle_time, fit_periods
+        As :func:`omct_point`.
+    control_period : float, optional
+        An MPC washout's control period [s]: the default step is the next smaller one that
+        divides it (one QP every whole number of steps).
+    """
+    step = _step_for(omega, dt, control_period)
+    period = 2 * np.pi / omega
+    fit_start = max(settle_periods * period, settle_time)
+    duration = fit_start + fit_periods * period
+    return step, fit_start, duration, int(np.ceil(duration / step)) + 1
+
+
+def check_omct(
+    tests,
+    frequencies,
+    dt: float | None,
+    settle_periods: float,
+    settle_time: float,
+    fit_periods: int,
+    names: dict | None = None,
+) -> tuple[list[OmctTest], tuple[float, ...]]:
+    """Every setting of an OMCT checked before any point runs: ValueError (TypeError for a value
+    that is not a number) naming the setting, in ``names``' terms (a command line's options).
+
+    Refused: an unknown or repeated test, a frequency that is not > 0 or is repeated, a step
+    with fewer than :data:`MIN_SAMPLES_PER_PERIOD` samples in a period at some frequency (above
+    a quarter of its Nyquist frequency), a point that would take more than the cueing chain's
+    :data:`~hexapilot.cueing.chain.MAX_CHAIN_SAMPLES`, negative or non-finite settle periods or
+    time, and fit periods that are not a whole number >= 1.
+
+    Parameters
+    ----------
+    tests : sequence of str or OmctTest, or None
+        Default all ten.
+    frequencies : sequence of float, or None
+        [rad/s]; default :data:`FREQUENCIES`.
+    dt, settle_periods, settle_time, fit_periods
+        As :func:`omct_point`.
+    names : dict, optional
+        What to call each setting (keys "tests", "frequencies", "dt", "settle_periods",
+        "settle_time", "fit_periods"); default the keyword names.
+
+    Returns
+    -------
+    (tests, frequencies)
+        The tests and the frequencies, checked.
+    """
+    name = {
+        k: k for k in ("tests", "frequencies", "dt", "settle_periods", "settle_time", "fit_periods")
+    }
+    name.update(names or {})
+    chosen = [_test(n) for n in (TEST_NAMES if tests is None else tests)]
+    twice = sorted({t.name for t in chosen if sum(u.name == t.name for u in chosen) > 1})
+    if twice:
+        raise ValueError(f"{name['tests']}: {', '.join(twice)} given more than once")
+    freqs = tuple(FREQUENCIES if frequencies is None else frequencies)
+    if not freqs or not chosen:
+        raise ValueError(
+            f"need at least one test ({name['tests']}) and one frequency ({name['frequencies']})"
+        )
+    freqs = tuple(_number(w, name["frequencies"], lower=0.0, inclusive=False) for w in freqs)
+    if len(set(freqs)) != len(freqs):
+        raise ValueError(
+            f"{name['frequencies']}: a frequency is given more than once: {list(freqs)}"
+        )
+    if dt is not None:
+        _number(dt, name["dt"], lower=0.0, inclusive=False)
+    settle_periods = _number(settle_periods, name["settle_periods"], lower=0.0)
+    settle_time = _number(settle_time, name["settle_time"], lower=0.0)
+    if isinstance(fit_periods, bool) or not float(fit_periods).is_integer() or fit_periods < 1:
+        raise ValueError(f"{name['fit_periods']} must be a whole number >= 1, got {fit_periods}")
+    for w in freqs:
+        step, _, duration, n = point_samples(w, dt, settle_periods, settle_time, int(fit_periods))
+        per_period = 2 * np.pi / w / step
+        if per_period < MIN_SAMPLES_PER_PERIOD:
+            raise ValueError(
+                f"{name['frequencies']}: {w:g} rad/s has {per_period:.3g} samples a period at the step "
+                f"{step:g} s (its Nyquist frequency is {np.pi / step:.4g} rad/s); at least "
+                f"{MIN_SAMPLES_PER_PERIOD} are needed: take frequencies up to "
+                f"{2 * np.pi / (MIN_SAMPLES_PER_PERIOD * step):.4g} rad/s"
+                + ("" if dt is None else f" or a smaller {name['dt']}")
+            )
+        if n > MAX_CHAIN_SAMPLES:
+            raise ValueError(
+                f"{name['frequencies']}: a point at {w:g} rad/s lasts {duration:.6g} s, {n:,} samples at "
+                f"the step {step:g} s; at most {MAX_CHAIN_SAMPLES:,} (the cueing chain's bound): take "
+                "higher frequencies" + (f" or a larger {name['dt']}" if dt is not None else "")
+            )
+    return chosen, freqs
+
+
+def _step_for(omega: float, dt: float | None, control_period: float | None = None) -> float:
     # 2500 samples a period, within 1-5 ms: the held torque's share of the phase (measured about
     # 3 omega dt rad at 2.5 rad/s, dt = 5 ms) stays below half a degree.
     if dt is not None:
         return float(dt)
-    return float(np.clip(2 * np.pi / omega / SAMPLES_PER_PERIOD, 1e-3, 5e-3))
+    step = float(np.clip(2 * np.pi / omega / SAMPLES_PER_PERIOD, 1e-3, 5e-3))
+    if control_period is not None:
+        step = control_period / np.ceil(control_period / step - 1e-9)
+    return float(step)
 
 
 def _phasor_ratio(test: OmctTest, omega: float, x: complex, y: complex, g: float) -> complex:
@@ -266,9 +396,9 @@ def omct_point(
     washout=None,
     controller=None,
     dt: float | None = None,
-    settle_periods: float = 1.0,
-    settle_time: float = 10.0,
-    fit_periods: int = 2,
+    settle_periods: float = SETTLE_PERIODS,
+    settle_time: float = SETTLE_TIME,
+    fit_periods: int = FIT_PERIODS,
     head=None,
     torque_limit=None,
     ranges=None,
@@ -286,8 +416,10 @@ def omct_point(
         :data:`DEFAULT_AMPLITUDES`. The input starts at 0 (a sine) from trim.
     platform : Platform, optional
         Default the prototype.
-    washout : ClassicalWashout, optional
-        Default :func:`~hexapilot.cueing.default_washout` of the platform.
+    washout : ClassicalWashout or MPCWashout, optional
+        Default :func:`~hexapilot.cueing.default_washout` of the platform. With an MPCWashout the
+        default step divides its control period; its aircraft future is what its ``lookahead``
+        says (held constant by default, as a real-time computer knows it).
     controller : CTC or NCT, optional
         Default :func:`~hexapilot.cueing.default_controller`.
     dt : float, optional
@@ -309,22 +441,21 @@ def omct_point(
         A point the platform cannot follow has the loop's status and nan gain and phase.
     """
     test = _test(test)
-    if not (np.isfinite(omega) and omega > 0):
-        raise ValueError(f"omega must be > 0 rad/s, got {omega}")
-    if fit_periods < 1 or int(fit_periods) != fit_periods:
-        raise ValueError(f"fit_periods must be a whole number >= 1, got {fit_periods}")
+    omega = _number(omega, "omega", lower=0.0, inclusive=False)
+    check_omct(
+        [test], [omega], dt, settle_periods, settle_time, fit_periods, {"frequencies": "omega"}
+    )
+    fit_periods = int(fit_periods)
     kind = "rotation" if test.rotational_input else "translation"
-    amplitude = DEFAULT_AMPLITUDES[kind] if amplitude is None else float(amplitude)
-    if not (np.isfinite(amplitude) and amplitude > 0):
-        raise ValueError(f"amplitude must be > 0, got {amplitude}")
-    platform = _core.Platform.default() if platform is None else platform
-    washout = default_washout(platform) if washout is None else washout
+    amplitude = DEFAULT_AMPLITUDES[kind] if amplitude is None else amplitude
+    amplitude = _number(amplitude, "amplitude", lower=0.0, inclusive=False)
+    platform = _core.Platform() if platform is None else platform.copy()
+    washout = default_washout(platform) if washout is None else check_washout(washout)
     controller = default_controller(platform) if controller is None else controller
-    step = _step_for(omega, dt)
+    step, fit_start, _, n = point_samples(
+        omega, dt, settle_periods, settle_time, fit_periods, _control_period(washout)
+    )
     period = 2 * np.pi / omega
-    fit_start = max(settle_periods * period, settle_time)
-    duration = fit_start + fit_periods * period
-    n = int(np.ceil(duration / step)) + 1
     t = np.arange(n) * step
     g = platform.gravity
     # The aircraft's input: trim plus a sine in one channel.
@@ -396,17 +527,28 @@ def _test(test) -> OmctTest:
     raise ValueError(f"unknown OMCT test {test!r}; known: {', '.join(TEST_NAMES)}")
 
 
+def _control_period(washout) -> float | None:
+    return washout.control_period if isinstance(washout, _core.MPCWashout) else None
+
+
 def _linearity(test, amplitude, washout, r, win, torque_limit) -> str:
-    """Why a followed point is not a linear response, or "ok"."""
-    if test.rotational_input:
-        i = test.input_channel - 3
-        scaled, limit = washout.rate_scale[i] * amplitude, washout.rate_limit[i]
-    else:
-        i = test.input_channel
-        scaled, limit = washout.force_scale[i] * amplitude, washout.force_limit[i]
-    if scaled > limit:
-        return "input_limited"
-    if np.abs(r.tilt_rate[win]).max() >= washout.tilt_rate_limit * (1 - 1e-6):
+    """Why a followed point is not a linear response, or "ok".
+
+    The MPC scales and clips no input; its tilt-rate band is its rate limit beyond the aircraft's
+    own rate, so only a translational test (no aircraft rotation) can be tilt-rate limited.
+    """
+    mpc = isinstance(washout, _core.MPCWashout)
+    if not mpc:
+        if test.rotational_input:
+            i = test.input_channel - 3
+            scaled, limit = washout.rate_scale[i] * amplitude, washout.rate_limit[i]
+        else:
+            i = test.input_channel
+            scaled, limit = washout.force_scale[i] * amplitude, washout.force_limit[i]
+        if scaled > limit:
+            return "input_limited"
+    tilt_limited = not (mpc and test.rotational_input)
+    if tilt_limited and np.abs(r.tilt_rate[win]).max() >= washout.tilt_rate_limit * (1 - 1e-6):
         return "tilt_rate_limited"
     if torque_limit is not None:
         lim = np.broadcast_to(np.asarray(torque_limit, dtype=float), (6,))
@@ -423,9 +565,9 @@ def run_omct(
     frequencies=None,
     amplitudes=None,
     dt: float | None = None,
-    settle_periods: float = 1.0,
-    settle_time: float = 10.0,
-    fit_periods: int = 2,
+    settle_periods: float = SETTLE_PERIODS,
+    settle_time: float = SETTLE_TIME,
+    fit_periods: int = FIT_PERIODS,
     head=None,
     torque_limit=None,
 ) -> OmctResult:
@@ -435,7 +577,7 @@ def run_omct(
     ----------
     platform : Platform, optional
         Default the prototype.
-    washout : ClassicalWashout, optional
+    washout : ClassicalWashout or MPCWashout, optional
         Default the platform's :func:`~hexapilot.cueing.default_washout`.
     controller : CTC or NCT, optional
         Default :func:`~hexapilot.cueing.default_controller`.
@@ -454,17 +596,8 @@ def run_omct(
     OmctResult
         Every point with its status; a point the platform cannot follow never raises.
     """
-    platform = _core.Platform.default() if platform is None else platform
-    washout = default_washout(platform) if washout is None else washout
-    controller = default_controller(platform) if controller is None else controller
-    names = TEST_NAMES if tests is None else tuple(tests)
-    chosen = [_test(n) for n in names]
-    freqs = FREQUENCIES if frequencies is None else tuple(float(w) for w in frequencies)
-    if not freqs or not chosen:
-        raise ValueError("need at least one test and one frequency")
-    for w in freqs:
-        if not (np.isfinite(w) and w > 0):
-            raise ValueError(f"frequencies must be > 0 rad/s, got {w}")
+    chosen, freqs = check_omct(tests, frequencies, dt, settle_periods, settle_time, fit_periods)
+    names = tuple(t.name for t in chosen)
     amps = dict(DEFAULT_AMPLITUDES)
     amps.update(amplitudes or {})
     unknown = set(amps) - set(DEFAULT_AMPLITUDES) - set(TEST_NAMES)
@@ -472,6 +605,11 @@ def run_omct(
         raise ValueError(
             f"amplitudes: unknown key(s) {sorted(unknown)}; use 'rotation', 'translation' or a test name"
         )
+    for k, a in amps.items():
+        _number(a, f"amplitudes[{k!r}]", lower=0.0, inclusive=False)
+    platform = _core.Platform() if platform is None else platform.copy()
+    washout = default_washout(platform) if washout is None else check_washout(washout)
+    controller = default_controller(platform) if controller is None else controller
     ranges = workspace_ranges(platform)
     points = []
     for test in chosen:
@@ -495,10 +633,9 @@ def run_omct(
                 )
             )
     settings = {
-        "platform": platform_preset(platform) or "custom",
-        "washout": dict(
-            zip(_core.ClassicalWashout.parameter_names, map(float, washout.to_vector()))
-        ),
+        "platform": platform.preset_name,
+        "washout_kind": washout_kind(washout),
+        "washout": washout_settings(washout),
         "controller": controller.kind,
         "amplitudes": {t.name: p.amplitude for t, p in zip(chosen, points[:: len(freqs)])},
         "settle_periods": settle_periods,

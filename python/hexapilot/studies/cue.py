@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hexapilot.cueing.chain import platform_preset
+from hexapilot.cueing.chain import ANGLE_PARAMETERS
 from hexapilot.cueing.metrics import POSE_AXES
 from hexapilot.cueing.perception import CHANNELS
 
@@ -73,9 +73,9 @@ def report(r, motion, washout, meta, wall, figures, platform_name="prototype") -
         "| parameter | value |",
         "| --- | ---: |",
     ]
-    lines += [
-        f"| {k} | {v:.6g} |" for k, v in zip(type(washout).parameter_names, washout.to_vector())
-    ]
+    for k, v in zip(type(washout).parameter_names, washout.to_vector()):
+        unit = ANGLE_PARAMETERS.get(k)  # angles in degrees, as --set takes them
+        lines.append(f"| {k} [{unit}] | {np.degrees(v):.6g} |" if unit else f"| {k} | {v:.6g} |")
     if figures:
         lines += ["", "## Figures", ""] + [
             f"![{p.stem}]({p.name})" for p in figures if p.suffix == ".png"
@@ -85,7 +85,7 @@ def report(r, motion, washout, meta, wall, figures, platform_name="prototype") -
 
 
 def platform_name(platform, given: str | None) -> str:
-    """How a report names the platform: its preset's name, else the file it came from.
+    """How a report names the platform: its preset's name, and the file it came from if any.
 
     Parameters
     ----------
@@ -93,7 +93,8 @@ def platform_name(platform, given: str | None) -> str:
     given : str or None
         The platform as the user named it (a preset or a TOML file), or None.
     """
-    return platform_preset(platform) or f"from {given}"
+    name = platform.preset_name
+    return name if given is None or given == name else f"{name} (from {given})"
 
 
 def write_figures(r, washout, platform, run, meta, animation: bool):
