@@ -107,7 +107,7 @@ perceived_weight : (6,) [-], >= 0, some > 0
     Weight of the perceived error per channel, in thresholds squared per second. Default 1.
 position_weight : (6,) [-], >= 0
     Return to neutral: (u - home) over the axis's pure-axis range, squared per second.
-    Default 1, 1, 1, 0.1, 0.1, 1 (the tilt angles lightly: they give sustained forces).
+    Default 3, 3, 3, 0.1, 0.1, 1 (the tilt angles lightly: they give sustained forces).
 velocity_weight : (6,) [-], >= 0
     The pose rate over the range (per second), squared per second. Default 0.1.
 acceleration_weight : (6,) [-], >= 0
@@ -127,7 +127,7 @@ workspace_constraints : bool
 workspace_margin : float [-], in (0, 1)
     The legs' reach ratio stays within +-(1 - margin) (1 is the workspace's edge). Default 0.05.
 tilt_rate_limit : float [rad/s], > 0
-    A pitch or roll rate the aircraft does not have stays below this. Default 3 deg/s.
+    A pitch or roll rate the aircraft does not have stays below this. Default the classical washout's, 2 deg/s.
 lookahead : bool
     False: the aircraft's current sample held over the horizon (what a real-time computer knows).
     True: the recorded future (an upper bound for recorded runs). Default False.

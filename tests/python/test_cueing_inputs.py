@@ -228,7 +228,7 @@ def test_cue_checks_ranges_head_and_types():
     with pytest.raises(ValueError, match="head must be 3 finite numbers"):
         cu.cue(m, head=[0, 0, np.inf])
     for kw, match in [
-        ({"washout": "strong"}, "washout must be a ClassicalWashout, got str"),
+        ({"washout": "strong"}, "washout must be a ClassicalWashout or an MPCWashout, got str"),
         ({"platform": hp.Platform().to_dict()}, "platform must be a Platform, got dict"),
         ({"controller": 3}, "controller must be a Controller, got int"),
         ({"dt": "1ms"}, "dt must be a number of seconds, got str"),

@@ -80,18 +80,21 @@ struct MpcParams {
   int horizon_steps = 15;        // N_p: horizon T_c + N_p h_p [s]
   int block_steps = 1;           // inputs after the first held over this many prediction steps [-]
   // Cost weights (>= 0; see the cost above).
-  Vec6 perceived_weight = Vec6::Ones();                                // w_e per channel, some > 0
-  Vec6 position_weight = (Vec6() << 1, 1, 1, 0.1, 0.1, 1).finished();  // w_p per pose axis [1/s]
-  Vec6 velocity_weight = Vec6::Constant(0.1);                          // w_v [s]
-  Vec6 acceleration_weight = Vec6::Constant(0.01);                     // w_a [1/s]
-  Vec6 jerk_weight = Vec6::Constant(0.01);                             // w_j [-]
+  Vec6 perceived_weight = Vec6::Ones();  // w_e per channel, some > 0
+  // w_p per pose axis [1/s]: 3 on X, Y, Z (1 let a look-ahead run on the turns reach poses where
+  // the loop turned singular; docs/cueing.md, "Model-predictive cueing", the defaults measured).
+  Vec6 position_weight = (Vec6() << 3, 3, 3, 0.1, 0.1, 1).finished();
+  Vec6 velocity_weight = Vec6::Constant(0.1);       // w_v [s]
+  Vec6 acceleration_weight = Vec6::Constant(0.01);  // w_a [1/s]
+  Vec6 jerk_weight = Vec6::Constant(0.01);          // w_j [-]
   // Constraints.
   // |a_i| per pose axis [m/s^2, rad/s^2], > 0 (inf for none): what the actuators are asked for, and
   // a bound on the speed between the nodes where the workspace is checked.
   Vec6 acceleration_limit = (Vec6() << 5, 5, 5, 3, 3, 3).finished();
-  bool workspace_constraints = true;    // false: an unbounded workspace (for tests and studies)
-  double workspace_margin = 0.05;       // |kappa_n| <= 1 - margin, in (0, 1) [-]
-  double tilt_rate_limit = 3.0 * kDeg;  // below the rotation threshold [rad/s], > 0
+  bool workspace_constraints = true;  // false: an unbounded workspace (for tests and studies)
+  double workspace_margin = 0.05;     // |kappa_n| <= 1 - margin, in (0, 1) [-]
+  // The classical washout's (WashoutParams), below the roll and pitch thresholds [rad/s], > 0.
+  double tilt_rate_limit = WashoutParams().tilt_rate_limit;
   // The aircraft's future: false holds the current sample over the horizon; true uses the future
   // given to step() (the batch run passes the recorded samples).
   bool lookahead = false;
