@@ -867,7 +867,7 @@ class MPCWashout:
         Weight of the perceived error per channel, in thresholds squared per second. Default 1.
     position_weight : (6,) [-], >= 0
         Return to neutral: (u - home) over the axis's pure-axis range, squared per second.
-        Default 1, 1, 1, 0.1, 0.1, 1 (the tilt angles lightly: they give sustained forces).
+        Default 3, 3, 3, 0.1, 0.1, 1 (the tilt angles lightly: they give sustained forces).
     velocity_weight : (6,) [-], >= 0
         The pose rate over the range (per second), squared per second. Default 0.1.
     acceleration_weight : (6,) [-], >= 0
@@ -887,7 +887,7 @@ class MPCWashout:
     workspace_margin : float [-], in (0, 1)
         The legs' reach ratio stays within +-(1 - margin) (1 is the workspace's edge). Default 0.05.
     tilt_rate_limit : float [rad/s], > 0
-        A pitch or roll rate the aircraft does not have stays below this. Default 3 deg/s.
+        A pitch or roll rate the aircraft does not have stays below this. Default the classical washout's, 2 deg/s.
     lookahead : bool
         False: the aircraft's current sample held over the horizon (what a real-time computer knows).
         True: the recorded future (an upper bound for recorded runs). Default False.
@@ -1122,8 +1122,8 @@ class CueingPipeline:
     @typing.overload
     def __init__(self, platform: Platform, controller: Controller, washout: MPCWashout, dt: typing.SupportsFloat | typing.SupportsIndex, head: typing.Any = None, hold: bool = True, torque_limit: typing.Any = None, ranges: typing.Any = None, source: str = 'simulated') -> None:
         """
-        The same with the model-predictive washout (MPCWashout, mpc.hpp) as the pipeline's washout: its QP solved
-        every control period; with lookahead, run() hands it the recorded future.
+        The same with the model-predictive washout (MPCWashout, mpc.hpp) as the pipeline's washout:
+        its QP solved every control period; with lookahead, run() hands it the recorded future.
         """
     def finish(self) -> list:
         """
