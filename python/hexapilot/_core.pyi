@@ -867,7 +867,7 @@ class MPCWashout:
         Weight of the perceived error per channel, in thresholds squared per second. Default 1.
     position_weight : (6,) [-], >= 0
         Return to neutral: (u - home) over the axis's pure-axis range, squared per second.
-        Default 3, 3, 3, 0.1, 0.1, 1 (the tilt angles lightly: they give sustained forces).
+        Default 3, 3, 3, 0.3, 0.3, 1 (the tilt angles lightly: they give sustained forces).
     velocity_weight : (6,) [-], >= 0
         The pose rate over the range (per second), squared per second. Default 0.1.
     acceleration_weight : (6,) [-], >= 0

@@ -82,8 +82,9 @@ struct MpcParams {
   // Cost weights (>= 0; see the cost above).
   Vec6 perceived_weight = Vec6::Ones();  // w_e per channel, some > 0
   // w_p per pose axis [1/s]: 3 on X, Y, Z (1 let a look-ahead run on the turns reach poses where
-  // the loop turned singular; docs/cueing.md, "Model-predictive cueing", the defaults measured).
-  Vec6 position_weight = (Vec6() << 3, 3, 3, 0.1, 0.1, 1).finished();
+  // the loop turned singular), 0.3 on the tilts (0.1 let a sustained surge drive X to 130 % of its
+  // range); docs/cueing.md, "Model-predictive cueing", the defaults measured.
+  Vec6 position_weight = (Vec6() << 3, 3, 3, 0.3, 0.3, 1).finished();
   Vec6 velocity_weight = Vec6::Constant(0.1);       // w_v [s]
   Vec6 acceleration_weight = Vec6::Constant(0.01);  // w_a [1/s]
   Vec6 jerk_weight = Vec6::Constant(0.01);          // w_j [-]
