@@ -20,6 +20,30 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 include(GNUInstallDirs)
 
+# proxsuite (ProxQP, header-only on Eigen) for the model-predictive washout, used inside
+# cpp/src/mpc.cpp only (no public header includes it). Its PyPI wheel ships the headers and the
+# CMake package under site-packages/cmeel.prefix: pyproject.toml lists it in the build
+# requirements, and here the Python environment's prefix is searched (or give one in
+# CMAKE_PREFIX_PATH). Its package also asks for cereal, for serialisation the dense solver does not
+# use: an empty target stands in when cereal is not installed.
+if(NOT proxsuite_DIR)
+  find_package(Python COMPONENTS Interpreter QUIET)
+  if(Python_EXECUTABLE)
+    execute_process(
+      COMMAND "${Python_EXECUTABLE}" -c
+              "import os, sys; print(next((os.path.join(p, 'cmeel.prefix') for p in sys.path if os.path.isdir(os.path.join(p, 'cmeel.prefix', 'lib', 'cmake', 'proxsuite'))), ''))"
+      OUTPUT_VARIABLE HEXAPILOT_CMEEL_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE)
+    if(HEXAPILOT_CMEEL_PREFIX)
+      list(APPEND CMAKE_PREFIX_PATH "${HEXAPILOT_CMEEL_PREFIX}")
+    endif()
+  endif()
+endif()
+find_package(cereal CONFIG QUIET)
+if(NOT TARGET cereal::cereal)
+  add_library(cereal::cereal INTERFACE IMPORTED)
+endif()
+find_package(proxsuite 0.8 CONFIG REQUIRED COMPONENTS proxsuite)
+
 # The core: Eigen and the standard library only, no Python.
 add_library(hexapilot_core STATIC
   cpp/src/params.cpp
@@ -45,7 +69,8 @@ add_library(hexapilot_core STATIC
   cpp/src/motion_core.cpp
   cpp/src/motion_pipeline.cpp
   cpp/src/motion_computer.cpp
-  cpp/src/pipeline.cpp)
+  cpp/src/pipeline.cpp
+  cpp/src/mpc.cpp)
 # The cueing stages after the platform round every operation as the NumPy and SciPy reference
 # does (tests/reference/cueing_reference.py): no fused multiply-adds there, so the vestibular
 # filters' slow poles do not accumulate a difference and the compensated sums stay exact.
@@ -54,7 +79,10 @@ target_include_directories(hexapilot_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRE
                                                   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # Installed as hexapilot::core (find_package(hexapilot)).
 set_target_properties(hexapilot_core PROPERTIES EXPORT_NAME core OUTPUT_NAME hexapilot)
-target_link_libraries(hexapilot_core PUBLIC Eigen3::Eigen Threads::Threads)
+# proxsuite only at build time: header-only, included by cpp/src/mpc.cpp alone, so the installed
+# package neither needs nor names it (BUILD_INTERFACE keeps it out of the exported link interface).
+target_link_libraries(hexapilot_core PUBLIC Eigen3::Eigen Threads::Threads
+                      PRIVATE $<BUILD_INTERFACE:proxsuite::proxsuite>)
 # -Wno-maybe-uninitialized: GCC 12 false positives inside its own AVX-512 intrinsics headers.
 target_compile_options(hexapilot_core PRIVATE -Wall -Wextra -Wpedantic -Werror -Wno-maybe-uninitialized)
 if(CMAKE_BUILD_TYPE STREQUAL "Release")
@@ -119,6 +147,7 @@ if(HEXAPILOT_PYTHON)
     cpp/bindings/bind_loop.cpp
     cpp/bindings/bind_cueing.cpp
     cpp/bindings/bind_pipeline.cpp
+    cpp/bindings/bind_mpc.cpp
     cpp/bindings/bind_adaptive.cpp
     cpp/bindings/bind_online.cpp)
   target_link_libraries(_core PRIVATE hexapilot_core)
@@ -136,6 +165,7 @@ if(HEXAPILOT_TESTS)
     tests/cpp/test_lanes.cpp
     tests/cpp/test_washout.cpp
     tests/cpp/test_cueing.cpp
+    tests/cpp/test_mpc.cpp
     tests/cpp/test_adaptive.cpp
     tests/cpp/test_preset.cpp
     tests/cpp/test_packets.cpp

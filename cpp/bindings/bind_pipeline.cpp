@@ -9,6 +9,7 @@
 #include "common.hpp"
 #include "cueing_common.hpp"
 #include "hexapilot/batch.hpp"
+#include "hexapilot/mpc.hpp"
 #include "hexapilot/pipeline.hpp"
 
 namespace hexapilot::bindings {
@@ -149,6 +150,10 @@ py::dict run_dict(CueingPipeline& p, const py::object& force, const py::object& 
   auto series = std::make_unique<CueingSeries>();
   CueingRun run;
   std::string error;
+  // A model-predictive washout reads the recorded future when its parameters ask for look-ahead
+  // (the recording is this call's arrays: handed over for the run only).
+  auto* mpc = dynamic_cast<MpcWashout*>(&p.washout());
+  if (mpc) mpc->set_recording(f.data(), r.data(), static_cast<int>(f.shape(0)));
   {
     py::gil_scoped_release release;
     try {
@@ -157,6 +162,7 @@ py::dict run_dict(CueingPipeline& p, const py::object& force, const py::object& 
       error = e.what();
     }
   }
+  if (mpc) mpc->set_recording(nullptr, nullptr, 0);
   if (!error.empty()) throw py::value_error(error);
   if (!run.started) raise(errors().workspace, run.message);
   py::dict d;
@@ -166,6 +172,7 @@ py::dict run_dict(CueingPipeline& p, const py::object& force, const py::object& 
       run.status == RunStatus::ok ? py::object(py::none()) : py::object(py::int_(run.failed.axis));
   d["message"] = run.message;
   d["metrics"] = metrics_dict(run.metrics);
+  if (mpc) d["mpc"] = mpc_counters(mpc->counters());
   CueingSeries* s = series.release();
   const py::capsule owner(s, [](void* q) { delete static_cast<CueingSeries*>(q); });
   d["t"] = py::array_t<double>({static_cast<py::ssize_t>(s->t.size())}, s->t.data(), owner);
@@ -194,8 +201,8 @@ py::dict run_dict(CueingPipeline& p, const py::object& force, const py::object& 
 
 void init_pipeline(py::module_& m) {
   py::class_<CueingPipeline>(m, "CueingPipeline", R"doc(
-The cueing pipeline one sample at a time (pipeline.hpp): the classical washout, its reference, the
-closed loop (or a measured platform), head motion, otolith and canal filters, the metrics.
+The cueing pipeline one sample at a time (pipeline.hpp): the washout (ClassicalWashout, or MPCWashout),
+its reference, the closed loop (or a measured platform), head motion, otolith and canal filters, the metrics.
 
 CueingPipeline(platform, controller, washout, dt, head=None, hold=True, torque_limit=None,
 ranges=None, source="simulated"). reset(force, rate) to the first sample (trim); push(force, rate)
@@ -217,6 +224,31 @@ is reset, every push and finish over (N, 3) series in one call (GIL released).)d
            py::arg("platform"), py::arg("controller"), py::arg("washout"), py::arg("dt"),
            py::arg("head") = py::none(), py::arg("hold") = true, py::arg("torque_limit") = py::none(),
            py::arg("ranges") = py::none(), py::arg("source") = "simulated")
+      .def(py::init([](const Platform& plant, const Controller& controller, const MpcParams& washout,
+                       const NumberArg& dt, const py::object& head, bool hold, const py::object& torque_limit,
+                       const py::object& ranges, const NameArg& source) {
+             const PipelineSettings s = settings_of(dt, head, hold, torque_limit, ranges, source);
+             try {
+               return std::make_unique<CueingPipeline>(plant, controller,
+                                                       MpcWashout(plant, washout, s.loop.dt, s.head), s);
+             } catch (const std::invalid_argument& e) {
+               if (std::string(e.what()).rfind("mpc.", 0) == 0) refuse_mpc(e);
+               throw py::value_error(e.what());
+             }
+           }),
+           py::arg("platform"), py::arg("controller"), py::arg("washout"), py::arg("dt"),
+           py::arg("head") = py::none(), py::arg("hold") = true, py::arg("torque_limit") = py::none(),
+           py::arg("ranges") = py::none(), py::arg("source") = "simulated",
+           "The same with the model-predictive washout (MPCWashout, mpc.hpp) as the pipeline's washout:\n"
+           "its QP solved every control period; with lookahead, run() hands it the recorded future.")
+      .def_property_readonly(
+          "mpc_counters",
+          [](CueingPipeline& p) -> py::object {
+            auto* mpc = dynamic_cast<MpcWashout*>(&p.washout());
+            if (!mpc) return py::none();
+            return mpc_counters(mpc->counters());
+          },
+          "The model-predictive washout's solve counters (a dict; None for the classical washout).")
       .def(
           "reset",
           [](CueingPipeline& p, const py::object& force, const py::object& rate) {

@@ -8,9 +8,14 @@
 #include <pybind11/stl.h>
 #include <pybind11/typing.h>
 
+#include <stdexcept>
 #include <string>
 
 #include "hexapilot/types.hpp"
+
+namespace hexapilot {
+struct MpcCounters;
+}
 
 namespace hexapilot::bindings {
 
@@ -57,9 +62,15 @@ Eigen::Matrix<double, N, 1> as_vector(const py::handle& obj, const char* name) {
   return v;
 }
 
+// The model-predictive washout's (bind_mpc.cpp): a refused MPCWashout as ParameterError naming the
+// field after "mpc.", and its solve counters as a dict.
+[[noreturn]] void refuse_mpc(const std::invalid_argument& e);
+py::dict mpc_counters(const MpcCounters& c);
+
 void init_platform(py::module_& m);
 void init_loop(py::module_& m);
 void init_cueing(py::module_& m);
+void init_mpc(py::module_& m);
 void init_adaptive(py::module_& m);
 void init_preset(py::module_& m);
 void init_online(py::module_& m);

@@ -119,6 +119,7 @@ PYBIND11_MODULE(_core, m) {
   init_adaptive(m);
   init_loop(m);
   init_cueing(m);
+  init_mpc(m);  // before the pipeline, whose constructor takes an MPCWashout
   init_preset(m);
   init_online(m);
   init_pipeline(m);

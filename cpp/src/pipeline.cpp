@@ -353,6 +353,7 @@ const FailedAxis& CueingPipeline::failed() const { return impl_->failed; }
 const AxisRanges& CueingPipeline::ranges() const { return impl_->ranges; }
 const PipelineSettings& CueingPipeline::settings() const { return impl_->s; }
 const Washout& CueingPipeline::washout() const { return *impl_->washout; }
+Washout& CueingPipeline::washout() { return *impl_->washout; }
 const Platform& CueingPipeline::plant() const { return impl_->plant; }
 const Controller& CueingPipeline::controller() const { return impl_->controller; }
 CueingMetrics CueingPipeline::metrics() const { return impl_->score.result(impl_->status == RunStatus::ok); }

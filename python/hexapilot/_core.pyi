@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['Adaptation', 'CANAL', 'CHANNELS', 'COMMAND_PACKET_SIZE', 'ClassicalWashout', 'Controller', 'CueingPipeline', 'ENVELOPE_LIMITS', 'FAULT_CAUSES', 'FGNETFDM_SIZE', 'ForwardKinematicsError', 'HOST_PACKET_SIZE', 'LegMargins', 'Limits', 'MOTION_STATES', 'MotionComputer', 'MotionReplay', 'OTOLITH', 'PACKET_REASONS', 'POSE_AXES', 'ParameterError', 'Pilot', 'Platform', 'Preset', 'SingularConfigurationError', 'THRESHOLDS', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'canal_state_space', 'controller_names', 'cost_weights', 'cueing_metrics', 'decode_command_packet', 'estimate_count', 'gene_names', 'head_motion', 'loop_defaults', 'motion_settings_defaults', 'otolith_state_space', 'parse_fgnetfdm', 'parse_host_packet', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'perceive', 'simd_info', 'trajectory', 'workspace_ranges']
+__all__: list[str] = ['Adaptation', 'CANAL', 'CHANNELS', 'COMMAND_PACKET_SIZE', 'ClassicalWashout', 'Controller', 'CueingPipeline', 'ENVELOPE_LIMITS', 'FAULT_CAUSES', 'FGNETFDM_SIZE', 'ForwardKinematicsError', 'HOST_PACKET_SIZE', 'LegMargins', 'Limits', 'MOTION_STATES', 'MPCStepper', 'MPCWashout', 'MotionComputer', 'MotionReplay', 'OTOLITH', 'PACKET_REASONS', 'POSE_AXES', 'ParameterError', 'Pilot', 'Platform', 'Preset', 'SingularConfigurationError', 'THRESHOLDS', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'canal_state_space', 'controller_names', 'cost_weights', 'cueing_metrics', 'decode_command_packet', 'estimate_count', 'gene_names', 'head_motion', 'leg_reach', 'loop_defaults', 'motion_settings_defaults', 'otolith_state_space', 'parse_fgnetfdm', 'parse_host_packet', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'perceive', 'simd_info', 'trajectory', 'workspace_ranges']
 class WorkspaceError(ValueError):
     """
     A pose outside the workspace: the message names the leg(s) and by how much the loop fails to close.
@@ -842,6 +842,164 @@ class ClassicalWashout:
     @tilt_servo_time.setter
     def tilt_servo_time(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class MPCWashout:
+    """
+    The model-predictive washout's parameters, validated (mpc.hpp; docs/cueing.md, "Model-predictive
+    cueing"). Pass it to ``cue(motion, washout=MPCWashout(), platform=...)``.
+    
+    Every parameter is a keyword argument and an attribute; the weights are (6,) arrays (a number sets
+    all six) over the perceived channels (x, y, z, roll, pitch, yaw) for ``perceived_weight`` and over
+    the pose axes (X, Y, Z, theta, phi, psi) for the others. A bad value raises ParameterError naming
+    the field, e.g. "mpc.jerk_weight_x must be >= 0, got -1". The defaults work on both presets.
+    
+    Parameters
+    ----------
+    control_period : float [s], > 0
+        One QP per control period; a whole multiple of the loop's dt. Default 0.01 (100 Hz).
+    prediction_step : float [s], >= control_period
+        The prediction's step after the first (which is one control period). Default 0.1.
+    horizon_steps : int, >= 1
+        Steps of ``prediction_step``: the horizon is control_period + horizon_steps prediction_step.
+        Default 15 (1.51 s).
+    block_steps : int, >= 1
+        Move blocking: the inputs after the first block are held over this many steps. Default 1.
+    perceived_weight : (6,) [-], >= 0, some > 0
+        Weight of the perceived error per channel, in thresholds squared per second. Default 1.
+    position_weight : (6,) [-], >= 0
+        Return to neutral: (u - home) over the axis's pure-axis range, squared per second.
+        Default 3, 3, 3, 0.3, 0.3, 1 (the tilt angles lightly: they give sustained forces).
+    velocity_weight : (6,) [-], >= 0
+        The pose rate over the range (per second), squared per second. Default 0.1.
+    acceleration_weight : (6,) [-], >= 0
+        The commanded acceleration over the force threshold (X, Y, Z) or the rotation threshold per
+        second (angles), squared per second. Default 0.01.
+    jerk_weight : (6,) [-], >= 0
+        The change of acceleration between input blocks (and from the last applied one) in the same
+        units, squared. Default 0.01.
+    acceleration_limit : (6,) [m/s^2, rad/s^2], > 0
+        Largest commanded acceleration per pose axis (inf for none): what the actuators are asked
+        for, and a bound on the speed between the nodes where the workspace is checked.
+        Default 5, 5, 5 m/s^2 and 3, 3, 3 rad/s^2.
+    workspace_constraints : bool
+        Constrain every leg's reach ratio (the real workspace, linearised about the last plan; soft
+        with an exact penalty, so that the QP is always feasible); False is an unbounded workspace.
+        Default True.
+    workspace_margin : float [-], in (0, 1)
+        The legs' reach ratio stays within +-(1 - margin) (1 is the workspace's edge). Default 0.05.
+    tilt_rate_limit : float [rad/s], > 0
+        A pitch or roll rate the aircraft does not have stays below this. Default the classical washout's, 2 deg/s.
+    lookahead : bool
+        False: the aircraft's current sample held over the horizon (what a real-time computer knows).
+        True: the recorded future (an upper bound for recorded runs). Default False.
+    max_iterations : int, >= 1
+        ProxQP's outer iterations (of at most 50 inner ones each). Default 100.
+    tolerance : float [-], > 0
+        ProxQP's absolute tolerance. Default 1e-6.
+    fallback_frequency : float [rad/s], > 0
+        The critically damped decay to neutral commanded after a solver failure or an infeasible
+        start. Default 1.
+    """
+    fields: typing.ClassVar[list] = ['control_period', 'prediction_step', 'horizon_steps', 'block_steps', 'perceived_weight', 'position_weight', 'velocity_weight', 'acceleration_weight', 'jerk_weight', 'acceleration_limit', 'workspace_constraints', 'workspace_margin', 'tilt_rate_limit', 'lookahead', 'max_iterations', 'tolerance', 'fallback_frequency']
+    parameter_names: typing.ClassVar[list] = ['control_period', 'prediction_step', 'horizon_steps', 'block_steps', 'perceived_weight_x', 'perceived_weight_y', 'perceived_weight_z', 'perceived_weight_roll', 'perceived_weight_pitch', 'perceived_weight_yaw', 'position_weight_x', 'position_weight_y', 'position_weight_z', 'position_weight_theta', 'position_weight_phi', 'position_weight_psi', 'velocity_weight_x', 'velocity_weight_y', 'velocity_weight_z', 'velocity_weight_theta', 'velocity_weight_phi', 'velocity_weight_psi', 'acceleration_weight_x', 'acceleration_weight_y', 'acceleration_weight_z', 'acceleration_weight_theta', 'acceleration_weight_phi', 'acceleration_weight_psi', 'jerk_weight_x', 'jerk_weight_y', 'jerk_weight_z', 'jerk_weight_theta', 'jerk_weight_phi', 'jerk_weight_psi', 'acceleration_limit_x', 'acceleration_limit_y', 'acceleration_limit_z', 'acceleration_limit_theta', 'acceleration_limit_phi', 'acceleration_limit_psi', 'workspace_constraints', 'workspace_margin', 'tilt_rate_limit', 'lookahead', 'max_iterations', 'tolerance', 'fallback_frequency']
+    acceleration_limit: typing.Any
+    acceleration_weight: typing.Any
+    block_steps: typing.Any
+    control_period: typing.Any
+    fallback_frequency: typing.Any
+    horizon_steps: typing.Any
+    jerk_weight: typing.Any
+    lookahead: typing.Any
+    max_iterations: typing.Any
+    perceived_weight: typing.Any
+    position_weight: typing.Any
+    prediction_step: typing.Any
+    tilt_rate_limit: typing.Any
+    tolerance: typing.Any
+    velocity_weight: typing.Any
+    workspace_constraints: typing.Any
+    workspace_margin: typing.Any
+    @staticmethod
+    def from_vector(vector: typing.Any) -> MPCWashout:
+        """
+        MPCWashout from a flat vector in parameter_names order.
+        """
+    def __copy__(self) -> MPCWashout:
+        ...
+    def __deepcopy__(self, arg0: dict) -> MPCWashout:
+        ...
+    def __getstate__(self) -> dict:
+        ...
+    def __init__(self, **kwargs) -> None:
+        """
+        MPCWashout(**parameters): defaults for anything not given; the set is validated once.
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
+        ...
+    def copy(self) -> MPCWashout:
+        ...
+    def to_dict(self) -> dict:
+        """
+        The parameters as plain numbers and lists, by name (MPCWashout(**d) rebuilds it).
+        """
+    def to_vector(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The parameters as a flat vector in parameter_names order.
+        """
+    @property
+    def size(self) -> dict:
+        """
+        The QP this set makes: steps, blocks, variables, constraints (rows), horizon [s].
+        """
+class MPCStepper:
+    """
+    The model-predictive washout stepped one sample at a time (mpc.hpp's MpcWashout).
+    
+    Parameters
+    ----------
+    mpc : MPCWashout
+        The parameters.
+    platform : Platform
+        The platform: its workspace (the legs' reach), ranges and gravity.
+    dt : float [s]
+        The sample period of ``step``; ``mpc.control_period`` must be a whole multiple of it.
+    head : (3,) [m]
+        The head point in the platform's frame.
+    """
+    def __init__(self, mpc: MPCWashout, platform: Platform, dt: typing.SupportsFloat | typing.SupportsIndex, head: typing.Any) -> None:
+        ...
+    def last_qp(self) -> dict:
+        """
+        The last QP: minimise 1/2 z^T H z + g^T z subject to l <= C z <= u and lb <= z <= ub, and ProxQP's z (the block accelerations, then the legs' slacks).
+        """
+    def plan(self) -> tuple[numpy.ndarray, numpy.ndarray, numpy.ndarray]:
+        """
+        The last plan: node times (N + 1,) [s] from its solve, pose and rate (N + 1, 6) at the nodes.
+        """
+    def reset(self, force: typing.Any, rate: typing.Any) -> None:
+        """
+        Reset to the aircraft's trim: force (3,) [m/s^2] and rate (3,) [rad/s], pilot's frame.
+        """
+    def step(self, force: typing.Any, rate: typing.Any, future_force: typing.Any = None, future_rate: typing.Any = None) -> tuple[numpy.ndarray, numpy.ndarray, numpy.ndarray, str]:
+        """
+        One sample: (u, u_dot, u_ddot, status), the reference at t_k and the acceleration held over the sample; future_force, future_rate (M, 3) from this sample on are used when mpc.lookahead.
+        """
+    @property
+    def counters(self) -> dict:
+        """
+        solves, solver_failures, infeasible_starts, iterations, last_iterations, last_solve_time, max_solve_time [s].
+        """
+    @property
+    def ranges(self) -> numpy.ndarray:
+        """
+        r_i of the cost: the smaller side of each pure-axis range (6,) [m, rad].
+        """
+    @property
+    def size(self) -> dict:
+        """
+        The QP's size (MPCWashout.size).
+        """
 class Preset:
     """
     A preset's record (docs/mechanism.md, "Presets"): the defaults that go with a named platform.
@@ -950,8 +1108,8 @@ class MotionReplay:
         ...
 class CueingPipeline:
     """
-    The cueing pipeline one sample at a time (pipeline.hpp): the classical washout, its reference, the
-    closed loop (or a measured platform), head motion, otolith and canal filters, the metrics.
+    The cueing pipeline one sample at a time (pipeline.hpp): the washout (ClassicalWashout, or MPCWashout),
+    its reference, the closed loop (or a measured platform), head motion, otolith and canal filters, the metrics.
     
     CueingPipeline(platform, controller, washout, dt, head=None, hold=True, torque_limit=None,
     ranges=None, source="simulated"). reset(force, rate) to the first sample (trim); push(force, rate)
@@ -961,8 +1119,15 @@ class CueingPipeline:
     rate, beta, beta_dot) give the platform's state at the sample the push completes. run(force, rate)
     is reset, every push and finish over (N, 3) series in one call (GIL released).
     """
+    @typing.overload
     def __init__(self, platform: Platform, controller: Controller, washout: ClassicalWashout, dt: typing.SupportsFloat | typing.SupportsIndex, head: typing.Any = None, hold: bool = True, torque_limit: typing.Any = None, ranges: typing.Any = None, source: str = 'simulated') -> None:
         ...
+    @typing.overload
+    def __init__(self, platform: Platform, controller: Controller, washout: MPCWashout, dt: typing.SupportsFloat | typing.SupportsIndex, head: typing.Any = None, hold: bool = True, torque_limit: typing.Any = None, ranges: typing.Any = None, source: str = 'simulated') -> None:
+        """
+        The same with the model-predictive washout (MPCWashout, mpc.hpp) as the pipeline's washout:
+        its QP solved every control period; with lookahead, run() hands it the recorded future.
+        """
     def finish(self) -> list:
         """
         No more samples (simulated platform): the samples completed.
@@ -1023,6 +1188,11 @@ class CueingPipeline:
         The metrics of the samples output so far (a dict; cost inf after a failure).
         """
     @property
+    def mpc_counters(self) -> typing.Any:
+        """
+        The model-predictive washout's solve counters (a dict; None for the classical washout).
+        """
+    @property
     def pushed(self) -> int:
         """
         Samples accepted since reset.
@@ -1045,6 +1215,14 @@ def _cueing_batch(plant: Platform, model: Platform, controller: Controller, wash
     The cueing cost of every washout row (N, 32) (and controller row (N, G), or None for the controller's
     gains) on every motion (a list of (force, rate) (n_j, 3) pairs at dt): a dict of cost (N, M) (inf for a
     failed run or a refused row), status (N lists of M str) and refused (N,). C++ threads, GIL released.
+    """
+def _head_motion_sample(u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any, head: typing.Any, gravity: typing.SupportsFloat | typing.SupportsIndex) -> tuple[numpy.ndarray, numpy.ndarray]:
+    """
+    The C++ head motion of one sample (mpc.hpp): (specific force (3,), angular velocity (3,)), pilot's frame.
+    """
+def _mpc_washout(mpc: MPCWashout, platform: Platform, dt: typing.SupportsFloat | typing.SupportsIndex, specific_force: typing.Any, angular_velocity: typing.Any, head: typing.Any) -> dict:
+    """
+    Run the MPC washout over samples at t_k = k dt (pilot's frame, (N, 3) each): a dict of the reference Trajectory (kind 'sampled'), u, u_dot, u_ddot (N, 6), tilt_target (N, 2), per solve solve_times [s], statuses and iterations, and the counters.
     """
 def _sampled_trajectory(dt: typing.SupportsFloat | typing.SupportsIndex, u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any) -> Trajectory:
     """
@@ -1094,6 +1272,10 @@ def gene_names(kind: str) -> list[str]:
 def head_motion(u: typing.Any, u_dot: typing.Any, u_ddot: typing.Any, head: typing.Any, gravity: typing.SupportsFloat | typing.SupportsIndex) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
     """
     Specific force and angular velocity at the head, pilot's frame: (N, 3) each (cueing.hpp's HeadMotion).
+    """
+def leg_reach(platform: Platform, u: typing.Any) -> tuple[numpy.ndarray, numpy.ndarray]:
+    """
+    Each leg's reach ratio kappa (6,) at pose u and its gradient d kappa / d u (6, 6): the leg closes iff |kappa| <= 1 (mpc.hpp).
     """
 def loop_defaults() -> dict:
     """

@@ -166,6 +166,7 @@ class CueingPipeline {
   const AxisRanges& ranges() const;
   const PipelineSettings& settings() const;
   const Washout& washout() const;
+  Washout& washout();  // the pipeline's own copy (e.g. to hand an MpcWashout its recording)
   const Platform& plant() const;
   const Controller& controller() const;
 

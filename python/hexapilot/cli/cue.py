@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from hexapilot import io as hio
-from hexapilot._core import ClassicalWashout
+from hexapilot._core import ClassicalWashout, MPCWashout
 from hexapilot.cli.options import add_platform_option, platform_from_arg
 from hexapilot.cueing.chain import (
     ANGLE_PARAMETERS,
@@ -21,6 +21,7 @@ from hexapilot.cueing.chain import (
     check_run,
     cue,
     default_washout,
+    washout_settings,
 )
 from hexapilot.cueing.flight import AIRCRAFT, DEFAULT_MANOEUVRE, MANOEUVRES, fly
 from hexapilot.cueing.motion import AircraftMotion
@@ -65,8 +66,8 @@ def register(sub) -> None:
     p = sub.add_parser(
         "cue",
         help="aircraft motion through washout and loop to what the pilot perceives",
-        description="Run the cueing chain (classical washout, closed loop, head motion, "
-        "vestibular models) on a JSBSim manoeuvre or a CSV; write a run folder.",
+        description="Run the cueing chain (classical or model-predictive washout, closed loop, "
+        "head motion, vestibular models) on a JSBSim manoeuvre or a CSV; write a run folder.",
     )
     _source_options(p, csv=True)
     p.add_argument(
@@ -80,6 +81,7 @@ def register(sub) -> None:
     _set_option(p)
     p.add_argument("--no-plots", action="store_true", help="skip figures and the animation")
     p.add_argument("--no-animation", action="store_true", help="skip the animation only")
+    _washout_option(p)
     p.add_argument("--out", required=True, metavar="DIR", help="the run folder to write")
     p.add_argument(
         "--overwrite",
@@ -87,6 +89,31 @@ def register(sub) -> None:
         help="replace DIR if it exists (only once the new run is complete)",
     )
     p.set_defaults(func=cmd_cue)
+
+
+def _washout_option(p) -> None:
+    p.add_argument(
+        "--washout",
+        choices=["classical", "mpc"],
+        default="classical",
+        help="classical (the platform's preset washout) or mpc (MPCWashout's defaults, "
+        "model-predictive, the aircraft's future held constant; --set then names its "
+        "parameters, e.g. horizon_steps=20, lookahead=1 for the recorded future)",
+    )
+
+
+def washout_from_args(args, platform):
+    """The washout of ``--washout`` and ``--set`` (:func:`washout_from_settings`) on ``platform``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``washout`` ("classical" or "mpc") and ``set``.
+    platform : Platform
+        Its preset's washout is the classical base.
+    """
+    base = MPCWashout() if args.washout == "mpc" else default_washout(platform)
+    return washout_from_settings(args.set, base)
 
 
 def _set_option(p) -> None:
@@ -185,18 +212,21 @@ def _fly_live(args) -> int:
     return 0
 
 
-def washout_from_settings(items, base=None) -> ClassicalWashout:
-    """A ClassicalWashout from NAME=VALUE strings over the flat parameter names.
+def washout_from_settings(items, base=None):
+    """A washout from NAME=VALUE strings over its flat parameter names (angles in degrees, as
+    :data:`~hexapilot.cueing.chain.ANGLE_PARAMETERS` names them).
 
     Parameters
     ----------
     items : sequence of str
-        ``NAME=VALUE`` settings over ``ClassicalWashout.parameter_names``.
-    base : ClassicalWashout, optional
-        The values not set (default ``ClassicalWashout()``).
+        ``NAME=VALUE`` settings over the washout's ``parameter_names``.
+    base : ClassicalWashout or MPCWashout, optional
+        The values not set, and the kind (default ``ClassicalWashout()``).
     """
-    names = list(ClassicalWashout.parameter_names)
-    v = (ClassicalWashout() if base is None else base).to_vector()
+    base = ClassicalWashout() if base is None else base
+    kind = type(base)
+    names = list(kind.parameter_names)
+    v = base.to_vector()
     seen = set()
     for item in items:
         name, sep, value = item.partition("=")
@@ -216,7 +246,7 @@ def washout_from_settings(items, base=None) -> ClassicalWashout:
             raise ValueError(f"--set {item!r}: {value!r} is not a finite number")
         v[names.index(name)] = np.radians(x) if name in ANGLE_PARAMETERS else x
     try:
-        return ClassicalWashout.from_vector(v)
+        return kind.from_vector(v)
     except ValueError as e:  # name the option, and an angle as it was given, in degrees
         given = [n for n in seen if n in ANGLE_PARAMETERS and n in str(e)]
         said = "".join(
@@ -237,7 +267,7 @@ def cmd_cue(args) -> int:
         The parsed options (see :func:`register`).
     """
     platform = platform_from_arg(args.platform)
-    washout = washout_from_settings(args.set, default_washout(platform))
+    washout = washout_from_args(args, platform)
     head = None
     if args.head:
         try:
@@ -251,7 +281,8 @@ def cmd_cue(args) -> int:
         "platform": args.platform or "prototype",
         "dt": args.dt,
         "head": head,
-        "washout": dict(zip(ClassicalWashout.parameter_names, map(float, washout.to_vector()))),
+        "washout_kind": args.washout,
+        "washout": washout_settings(washout),
     }
     meta = hio.make_meta("cue", None, params)
     with hio.RunFolder(args.out, meta, overwrite=args.overwrite) as run:
@@ -267,6 +298,7 @@ def cmd_cue(args) -> int:
                 "message": r.message,
                 "wall_time_s": wall,
                 **r.metrics.as_dict(),
+                **({"mpc": r.settings["mpc"]} if "mpc" in r.settings else {}),
             },
             meta,
         )

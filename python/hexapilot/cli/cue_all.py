@@ -49,6 +49,13 @@ def register(sub) -> None:
         metavar="NAME",
         help=f"platform presets ({', '.join(Platform.preset_names)}; default all)",
     )
+    p.add_argument(
+        "--mpc",
+        action="store_true",
+        help="add the model-predictive washout (MPCWashout's defaults), its future held and "
+        "recorded (look-ahead), and its goals against the tuned classical washout; writes "
+        "cue_all_mpc.csv too",
+    )
     p.add_argument("--threads", type=int, metavar="N", help="evaluation threads")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.add_argument("--no-plots", action="store_true", help="skip the figure")
@@ -74,7 +81,7 @@ def cmd_cue_all(args) -> int:
     import tempfile
 
     from hexapilot import plots as base_plots
-    from hexapilot._core import Platform
+    from hexapilot._core import MPCWashout, Platform
     from hexapilot.plots import cueing as cueing_plots
     from hexapilot.scenario import MAX_POPULATION, load_scenario
     from hexapilot.studies import cue_all
@@ -120,6 +127,7 @@ def cmd_cue_all(args) -> int:
             )
     params = {
         "quick": args.quick,
+        "mpc": args.mpc,
         "platforms": platforms,
         "manoeuvres": names,
         "duration": duration,
@@ -134,6 +142,7 @@ def cmd_cue_all(args) -> int:
                 platforms,
                 threads=args.threads,
                 progress=not args.no_progress,
+                mpc=MPCWashout() if args.mpc else None,
                 **settings,
             )
             from hexapilot.studies.cueing_tune import MOTIONS_FOLDER
@@ -142,6 +151,13 @@ def cmd_cue_all(args) -> int:
                 hio.write_atomic(run.path(MOTIONS_FOLDER, f.name), f.read_bytes())
         hio.write_json(run.path("cue_all.json"), summary.as_dict(), meta)
         hio.write_csv(run.path("cue_all.csv"), cue_all.CSV_HEADER, cue_all.csv_rows(summary), meta)
+        if args.mpc:
+            hio.write_csv(
+                run.path("cue_all_mpc.csv"),
+                cue_all.MPC_CSV_HEADER,
+                cue_all.mpc_csv_rows(summary),
+                meta,
+            )
         figure = None
         if not args.no_plots:
             base_plots.save_figure(cueing_plots.plot_costs(summary), run.path("cost.png"), meta)
@@ -154,5 +170,12 @@ def cmd_cue_all(args) -> int:
             f"({r.default['status']})  tuned {r.tuned['cost']:.4g} ({r.tuned['status']})  "
             f"better {r.verdict}"
         )
+        if r.goals is not None:
+            g = r.goals
+            print(
+                f"{'':<14} {'':<10} MPC {r.mpc['cost']:.4g} ({r.mpc['status']})  look-ahead "
+                f"{r.mpc_lookahead['cost']:.4g}  goals: cost {g['cost']}, range {g['range']}, "
+                f"workspace {g['workspace']}"
+            )
     print(f"wrote {out}/REPORT.md")
     return 0

@@ -14,7 +14,6 @@ import numpy as np
 
 from hexapilot import io as hio
 from hexapilot.cli.options import add_platform_option, platform_from_arg
-from hexapilot.cueing.chain import default_washout
 from hexapilot.cueing.delay import check_amplitudes, transport_delay
 from hexapilot.cueing.omct import (
     FIT_PERIODS,
@@ -35,7 +34,7 @@ def register(sub) -> None:
     sub : argparse subparsers
         The ``hexapilot`` parser's subcommands.
     """
-    from hexapilot.cli.cue import _set_option
+    from hexapilot.cli.cue import _set_option, _washout_option
 
     p = sub.add_parser(
         "omct",
@@ -46,6 +45,7 @@ def register(sub) -> None:
     )
     add_platform_option(p, help_tail="; default prototype, with its preset's default washout")
     _set_option(p)
+    _washout_option(p)
     p.add_argument(
         "--tests",
         metavar="NAME,...",
@@ -95,11 +95,11 @@ def cmd_omct(args) -> int:
     args : argparse.Namespace
         The parsed options (see :func:`register`).
     """
-    from hexapilot.cli.cue import washout_from_settings
+    from hexapilot.cli.cue import washout_from_args
     from hexapilot.studies.cue import platform_name
 
     platform = platform_from_arg(args.platform)
-    washout = washout_from_settings(args.set, default_washout(platform))
+    washout = washout_from_args(args, platform)
     kw = dict(omct_study.QUICK) if args.quick else {}
     if args.frequencies:
         kw["frequencies"] = _floats(args.frequencies, "--frequencies")
@@ -130,7 +130,12 @@ def cmd_omct(args) -> int:
     )
     check_amplitudes(amplitudes)
     label = platform_name(platform, args.platform)
-    params = {"platform": args.platform or "prototype", "quick": args.quick, "tests": tests}
+    params = {
+        "platform": args.platform or "prototype",
+        "washout_kind": args.washout,
+        "quick": args.quick,
+        "tests": tests,
+    }
     params.update({k: list(v) if isinstance(v, tuple) else v for k, v in kw.items()})
     meta = hio.make_meta("omct", None, params)
     with hio.RunFolder(args.out, meta, overwrite=args.overwrite) as run:

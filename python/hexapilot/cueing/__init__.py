@@ -1,12 +1,14 @@
-"""Motion cueing: an aircraft's motion, through the classical washout and the closed loop, to what
-the pilot perceives on the platform, one C++ pipeline stepped a sample at a time (docs/cueing.md)."""
+"""Motion cueing: an aircraft's motion, through a washout (classical or model-predictive) and the
+closed loop, to what the pilot perceives on the platform, one C++ pipeline stepped a sample at a
+time (docs/cueing.md)."""
 
-from hexapilot._core import ClassicalWashout  # noqa: F401
+from hexapilot._core import ClassicalWashout, MPCWashout  # noqa: F401
 from hexapilot.cueing.chain import (  # noqa: F401
     CueingResult,
     cue,
     default_controller,
     default_washout,
+    washout_settings,
     workspace_ranges,
 )
 from hexapilot.cueing.delay import PART60_TRANSPORT_DELAY, DelayResult, transport_delay  # noqa: F401

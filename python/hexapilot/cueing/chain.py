@@ -1,4 +1,4 @@
-"""The whole chain: aircraft motion -> classical washout -> closed loop -> the motion at the pilot's
+"""The whole chain: aircraft motion -> washout (classical or model-predictive) -> closed loop -> the motion at the pilot's
 head -> vestibular models -> metrics, one C++ pipeline stepped a sample at a time
 (cpp/include/hexapilot/pipeline.hpp; docs/cueing.md, "The pipeline"). :func:`cue` runs it over a
 recorded motion; :class:`hexapilot.cueing.pipeline.Pipeline` steps it from Python and
@@ -69,6 +69,44 @@ def default_washout(platform=None):
     else:
         name = platform.preset_name
     return _core.Preset(name).washout
+
+
+#: The washouts the pipeline takes (the C++ core's ``Washout`` implementations).
+WASHOUT_TYPES = (_core.ClassicalWashout, _core.MPCWashout)
+
+
+def check_washout(washout):
+    """A copy of ``washout`` (a snapshot), or TypeError unless a ClassicalWashout or an MPCWashout.
+
+    Parameters
+    ----------
+    washout : ClassicalWashout or MPCWashout
+    """
+    if not isinstance(washout, WASHOUT_TYPES):
+        raise TypeError(
+            f"washout must be a ClassicalWashout or an MPCWashout, got {type(washout).__name__}"
+        )
+    return washout.copy()
+
+
+def washout_kind(washout) -> str:
+    """``"mpc"`` for an MPCWashout, ``"classical"`` for a ClassicalWashout.
+
+    Parameters
+    ----------
+    washout : ClassicalWashout or MPCWashout
+    """
+    return "mpc" if isinstance(washout, _core.MPCWashout) else "classical"
+
+
+def washout_settings(washout) -> dict:
+    """A washout's parameters as a flat {name: float} (its ``parameter_names`` and ``to_vector``).
+
+    Parameters
+    ----------
+    washout : ClassicalWashout or MPCWashout
+    """
+    return dict(zip(type(washout).parameter_names, map(float, washout.to_vector())))
 
 
 def workspace_ranges(platform, tol: float = 1e-4) -> np.ndarray:
@@ -163,13 +201,14 @@ def check_chain_samples(duration: float, dt: float, dt_name: str = "dt") -> int:
 def check_run(motion: AircraftMotion, washout, dt, dt_name: str = "dt") -> float:
     """What the chain would refuse of a run, refused before anything is computed: the step
     (:func:`check_step`), the sample count (:func:`check_chain_samples`) and a step longer than
-    the washout's tilt servo time. Returns the step as a float.
+    the washout's tilt servo time (classical) or that does not divide its control period (MPC).
+    Returns the step as a float.
 
     Parameters
     ----------
     motion : AircraftMotion
         The aircraft's motion.
-    washout : ClassicalWashout
+    washout : ClassicalWashout or MPCWashout
         The washout.
     dt : float
         The step [s].
@@ -178,6 +217,14 @@ def check_run(motion: AircraftMotion, washout, dt, dt_name: str = "dt") -> float
     """
     dt = check_step(dt, dt_name)
     check_chain_samples(motion.duration, dt, dt_name)
+    if isinstance(washout, _core.MPCWashout):
+        ratio = washout.control_period / dt
+        if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise ValueError(
+                f"{dt_name} = {dt:g} s does not divide the MPC's control_period, "
+                f"{washout.control_period:g} s (one QP every whole number of steps)"
+            )
+        return dt
     if dt > washout.tilt_servo_time:
         raise ValueError(
             f"{dt_name} = {dt:g} s is longer than the washout's tilt_servo_time, "
@@ -335,9 +382,11 @@ def cue(
     ----------
     motion : AircraftMotion
         The aircraft's motion at the pilot's head (pilot's frame), resampled linearly at dt.
-    washout : ClassicalWashout, optional
+    washout : ClassicalWashout or MPCWashout, optional
         Default :func:`default_washout` of the platform (docs/cueing.md lists the defaults and
-        their sources).
+        their sources). An ``MPCWashout`` is the pipeline's washout in the same run
+        (model-predictive, docs/cueing.md "Model-predictive cueing"; with ``lookahead`` it reads
+        the recorded motion's future); its solve counters go to ``settings["mpc"]``.
     platform : Platform, optional
         Default ``Platform()`` (the prototype preset); the plant and (by default) the
         controller's model.
@@ -364,11 +413,7 @@ def cue(
         raise TypeError(f"motion must be an AircraftMotion, got {type(motion).__name__}")
     # Snapshots: another thread may change the platform or the washout while this runs.
     platform = _core.Platform() if platform is None else _of_type(platform, _core.Platform).copy()
-    washout = (
-        default_washout(platform)
-        if washout is None
-        else _of_type(washout, _core.ClassicalWashout, "washout").copy()
-    )
+    washout = default_washout(platform) if washout is None else check_washout(washout)
     controller = (
         default_controller(platform)
         if controller is None
@@ -390,13 +435,14 @@ def cue(
         "dt": dt,
         "hold": hold,
         "head": list(map(float, head)),
-        "washout": dict(
-            zip(_core.ClassicalWashout.parameter_names, map(float, washout.to_vector()))
-        ),
+        "washout_kind": washout_kind(washout),
+        "washout": washout_settings(washout),
         "controller": controller.kind,
         "genes": controller.genes.tolist(),
         "source": dict(motion.source),
     }
+    if "mpc" in d:
+        settings["mpc"] = dict(d["mpc"])
     return CueingResult(
         status=d["status"],
         failed_axis=failed_axis,

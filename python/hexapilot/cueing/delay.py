@@ -25,9 +25,11 @@ from hexapilot import _core
 from hexapilot.cueing.chain import (
     check_chain_samples,
     check_step,
+    check_washout,
     cue,
     default_controller,
     default_washout,
+    washout_kind,
 )
 from hexapilot.cueing.head import head_motion
 from hexapilot.cueing.motion import AircraftMotion
@@ -157,8 +159,10 @@ def transport_delay(
     ----------
     platform : Platform, optional
         Default the prototype.
-    washout : ClassicalWashout, optional
-        Default the platform's :func:`~hexapilot.cueing.default_washout`.
+    washout : ClassicalWashout or MPCWashout, optional
+        Default the platform's :func:`~hexapilot.cueing.default_washout`. An MPCWashout's
+        control period must be a whole number of steps dt; with ``lookahead`` it sees the step
+        coming (a recorded run's bound, not a real-time delay).
     controller : CTC or NCT, optional
         Default :func:`~hexapilot.cueing.default_controller`.
     amplitudes : mapping, optional
@@ -187,7 +191,7 @@ def transport_delay(
     check_chain_samples(duration, dt)  # before the inputs are allocated
     amps = check_amplitudes(amplitudes)
     platform = _core.Platform() if platform is None else platform.copy()  # a snapshot
-    washout = default_washout(platform) if washout is None else washout.copy()
+    washout = default_washout(platform) if washout is None else check_washout(washout)
     controller = default_controller(platform) if controller is None else controller
     n = round(duration / dt) + 1
     t = np.arange(n) * dt
@@ -231,5 +235,10 @@ def transport_delay(
                 r.status,
             )
         )
-    settings = {"step_time_s": step_time, "duration_s": duration, "amplitudes": amps}
+    settings = {
+        "step_time_s": step_time,
+        "duration_s": duration,
+        "amplitudes": amps,
+        "washout_kind": washout_kind(washout),
+    }
     return DelayResult(axes=axes, dt=dt, fraction=fraction, settings=settings)

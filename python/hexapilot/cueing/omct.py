@@ -23,9 +23,12 @@ import numpy as np
 from hexapilot import _core
 from hexapilot.cueing.chain import (
     MAX_CHAIN_SAMPLES,
+    check_washout,
     cue,
     default_controller,
     default_washout,
+    washout_kind,
+    washout_settings,
     workspace_ranges,
 )
 from hexapilot.cueing.head import head_motion
@@ -256,7 +259,12 @@ def _number(value, name: str, *, lower: float, inclusive: bool = True) -> float:
 
 
 def point_samples(
-    omega: float, dt: float | None, settle_periods: float, settle_time: float, fit_periods: int
+    omega: float,
+    dt: float | None,
+    settle_periods: float,
+    settle_time: float,
+    fit_periods: int,
+    control_period: float | None = None,
 ) -> tuple[float, float, float, int]:
     """(step, fit start, duration [s], samples) of one OMCT point.
 
@@ -266,8 +274,11 @@ def point_samples(
         Frequency [rad/s].
     dt, settle_periods, settle_time, fit_periods
         As :func:`omct_point`.
+    control_period : float, optional
+        An MPC washout's control period [s]: the default step is the next smaller one that
+        divides it (one QP every whole number of steps).
     """
-    step = _step_for(omega, dt)
+    step = _step_for(omega, dt, control_period)
     period = 2 * np.pi / omega
     fit_start = max(settle_periods * period, settle_time)
     duration = fit_start + fit_periods * period
@@ -353,12 +364,15 @@ def check_omct(
     return chosen, freqs
 
 
-def _step_for(omega: float, dt: float | None) -> float:
+def _step_for(omega: float, dt: float | None, control_period: float | None = None) -> float:
     # 2500 samples a period, within 1-5 ms: the held torque's share of the phase (measured about
     # 3 omega dt rad at 2.5 rad/s, dt = 5 ms) stays below half a degree.
     if dt is not None:
         return float(dt)
-    return float(np.clip(2 * np.pi / omega / SAMPLES_PER_PERIOD, 1e-3, 5e-3))
+    step = float(np.clip(2 * np.pi / omega / SAMPLES_PER_PERIOD, 1e-3, 5e-3))
+    if control_period is not None:
+        step = control_period / np.ceil(control_period / step - 1e-9)
+    return float(step)
 
 
 def _phasor_ratio(test: OmctTest, omega: float, x: complex, y: complex, g: float) -> complex:
@@ -402,8 +416,10 @@ def omct_point(
         :data:`DEFAULT_AMPLITUDES`. The input starts at 0 (a sine) from trim.
     platform : Platform, optional
         Default the prototype.
-    washout : ClassicalWashout, optional
-        Default :func:`~hexapilot.cueing.default_washout` of the platform.
+    washout : ClassicalWashout or MPCWashout, optional
+        Default :func:`~hexapilot.cueing.default_washout` of the platform. With an MPCWashout the
+        default step divides its control period; its aircraft future is what its ``lookahead``
+        says (held constant by default, as a real-time computer knows it).
     controller : CTC or NCT, optional
         Default :func:`~hexapilot.cueing.default_controller`.
     dt : float, optional
@@ -434,9 +450,11 @@ def omct_point(
     amplitude = DEFAULT_AMPLITUDES[kind] if amplitude is None else amplitude
     amplitude = _number(amplitude, "amplitude", lower=0.0, inclusive=False)
     platform = _core.Platform() if platform is None else platform.copy()
-    washout = default_washout(platform) if washout is None else washout
+    washout = default_washout(platform) if washout is None else check_washout(washout)
     controller = default_controller(platform) if controller is None else controller
-    step, fit_start, _, n = point_samples(omega, dt, settle_periods, settle_time, fit_periods)
+    step, fit_start, _, n = point_samples(
+        omega, dt, settle_periods, settle_time, fit_periods, _control_period(washout)
+    )
     period = 2 * np.pi / omega
     t = np.arange(n) * step
     g = platform.gravity
@@ -509,17 +527,28 @@ def _test(test) -> OmctTest:
     raise ValueError(f"unknown OMCT test {test!r}; known: {', '.join(TEST_NAMES)}")
 
 
+def _control_period(washout) -> float | None:
+    return washout.control_period if isinstance(washout, _core.MPCWashout) else None
+
+
 def _linearity(test, amplitude, washout, r, win, torque_limit) -> str:
-    """Why a followed point is not a linear response, or "ok"."""
-    if test.rotational_input:
-        i = test.input_channel - 3
-        scaled, limit = washout.rate_scale[i] * amplitude, washout.rate_limit[i]
-    else:
-        i = test.input_channel
-        scaled, limit = washout.force_scale[i] * amplitude, washout.force_limit[i]
-    if scaled > limit:
-        return "input_limited"
-    if np.abs(r.tilt_rate[win]).max() >= washout.tilt_rate_limit * (1 - 1e-6):
+    """Why a followed point is not a linear response, or "ok".
+
+    The MPC scales and clips no input; its tilt-rate band is its rate limit beyond the aircraft's
+    own rate, so only a translational test (no aircraft rotation) can be tilt-rate limited.
+    """
+    mpc = isinstance(washout, _core.MPCWashout)
+    if not mpc:
+        if test.rotational_input:
+            i = test.input_channel - 3
+            scaled, limit = washout.rate_scale[i] * amplitude, washout.rate_limit[i]
+        else:
+            i = test.input_channel
+            scaled, limit = washout.force_scale[i] * amplitude, washout.force_limit[i]
+        if scaled > limit:
+            return "input_limited"
+    tilt_limited = not (mpc and test.rotational_input)
+    if tilt_limited and np.abs(r.tilt_rate[win]).max() >= washout.tilt_rate_limit * (1 - 1e-6):
         return "tilt_rate_limited"
     if torque_limit is not None:
         lim = np.broadcast_to(np.asarray(torque_limit, dtype=float), (6,))
@@ -548,7 +577,7 @@ def run_omct(
     ----------
     platform : Platform, optional
         Default the prototype.
-    washout : ClassicalWashout, optional
+    washout : ClassicalWashout or MPCWashout, optional
         Default the platform's :func:`~hexapilot.cueing.default_washout`.
     controller : CTC or NCT, optional
         Default :func:`~hexapilot.cueing.default_controller`.
@@ -579,7 +608,7 @@ def run_omct(
     for k, a in amps.items():
         _number(a, f"amplitudes[{k!r}]", lower=0.0, inclusive=False)
     platform = _core.Platform() if platform is None else platform.copy()
-    washout = default_washout(platform) if washout is None else washout
+    washout = default_washout(platform) if washout is None else check_washout(washout)
     controller = default_controller(platform) if controller is None else controller
     ranges = workspace_ranges(platform)
     points = []
@@ -605,9 +634,8 @@ def run_omct(
             )
     settings = {
         "platform": platform.preset_name,
-        "washout": dict(
-            zip(_core.ClassicalWashout.parameter_names, map(float, washout.to_vector()))
-        ),
+        "washout_kind": washout_kind(washout),
+        "washout": washout_settings(washout),
         "controller": controller.kind,
         "amplitudes": {t.name: p.amplitude for t, p in zip(chosen, points[:: len(freqs)])},
         "settle_periods": settle_periods,

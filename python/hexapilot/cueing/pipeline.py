@@ -18,7 +18,13 @@ import numpy as np
 
 from hexapilot import _core
 from hexapilot.cueing import chain
-from hexapilot.cueing.chain import _of_type, check_step, default_controller, default_washout
+from hexapilot.cueing.chain import (
+    _of_type,
+    check_step,
+    check_washout,
+    default_controller,
+    default_washout,
+)
 from hexapilot.cueing.head import DEFAULT_HEAD
 from hexapilot.cueing.metrics import CueingMetrics
 from hexapilot.simulation import LOOP_DEFAULTS
@@ -35,7 +41,7 @@ class Pipeline:
     platform : Platform, optional
         The plant (and the default controller's model); default ``Platform()`` (the prototype
         preset). The pipeline runs on a copy.
-    washout : ClassicalWashout, optional
+    washout : ClassicalWashout or MPCWashout, optional
         Default :func:`hexapilot.cueing.default_washout` of the platform; a copy is used.
     controller : CTC or NCT, optional
         Default :func:`hexapilot.cueing.default_controller`.
@@ -85,11 +91,7 @@ class Pipeline:
         self.platform = (
             _core.Platform() if platform is None else _of_type(platform, _core.Platform).copy()
         )
-        self.washout = (
-            default_washout(self.platform)
-            if washout is None
-            else _of_type(washout, _core.ClassicalWashout, "washout").copy()
-        )
+        self.washout = default_washout(self.platform) if washout is None else check_washout(washout)
         self.controller = (
             default_controller(self.platform)
             if controller is None
@@ -277,6 +279,12 @@ class Pipeline:
     def metrics(self) -> CueingMetrics:
         """The metrics of the samples output so far (cost inf once the run failed)."""
         return CueingMetrics.from_core(self._core.metrics)
+
+    @property
+    def mpc_counters(self) -> dict | None:
+        """The model-predictive washout's solve counters so far (solves, solver_failures,
+        infeasible_starts, iterations, max_solve_time [s], ...); None for the classical washout."""
+        return self._core.mpc_counters
 
     @property
     def ranges(self) -> np.ndarray:

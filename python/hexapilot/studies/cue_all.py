@@ -12,6 +12,12 @@ and a washout tuned by the GA (:func:`hexapilot.tuning.tune` on a
 
 The genes, controller, step and full GA settings are those of the shipped cueing scenarios
 (:data:`SETTINGS_SCENARIO`); :data:`QUICK` makes a run of about half a minute.
+
+With an ``MPCWashout`` (``hexapilot cue-all --mpc``) every row adds two runs of the
+model-predictive washout, the aircraft's future held constant (what a real-time computer knows)
+and the recorded future (look-ahead, an upper bound), and the goals of the model-predictive
+cueing computed against the tuned classical washout (:func:`mpc_goals`; docs/cueing.md,
+"Model-predictive cueing").
 """
 
 from __future__ import annotations
@@ -24,21 +30,30 @@ from typing import Any
 
 from hexapilot.cueing.chain import cue, default_washout, workspace_ranges
 from hexapilot.cueing.flight import AIRCRAFT, MANOEUVRES
-from hexapilot.cueing.metrics import metrics_summary
+from hexapilot.cueing.metrics import POSE_AXES, metrics_summary
 from hexapilot.cueing.motion import AircraftMotion
 from hexapilot.cueing.perception import CHANNELS
 from hexapilot.genes import washout_unit
 
 __all__ = [
     "CSV_HEADER",
+    "MPC_CASES",
+    "MPC_COST_RATIO",
+    "MPC_CSV_HEADER",
+    "MPC_RANGE_USE",
+    "MPC_SMALL_ERROR",
     "QUICK",
     "SETTINGS_SCENARIO",
     "CueAllRow",
     "CueAllSummary",
     "compare_all",
     "csv_rows",
+    "mpc_cases",
+    "mpc_csv_rows",
+    "mpc_goals",
     "record_all",
     "render_markdown",
+    "render_mpc_markdown",
     "shipped_manoeuvres",
 ]
 
@@ -50,6 +65,14 @@ shares them."""
 QUICK = {"duration": None, "dt": 0.002, "population": 8, "generations": 4}
 """``--quick``: the whole manoeuvres at a 2 ms step (instead of 1 ms), a GA of 8 individuals over 4
 generations (32 s measured on 2 cores for 8 manoeuvres on 2 platforms)."""
+
+
+MPC_COST_RATIO = 0.6
+"""The model-predictive goal on the cost: at most this many times the tuned classical's."""
+MPC_RANGE_USE = 0.7
+"""... with the limiting pose axis using at least this share of its range ..."""
+MPC_SMALL_ERROR = 0.5
+"""... or, where less suffices, every channel's RMS perceived error below this [thresholds]."""
 
 
 def shipped_manoeuvres() -> list[str]:
@@ -101,6 +124,12 @@ class CueAllRow:
         Cost evaluations of the GA.
     verdict : str
         "yes" or "no" (:func:`hexapilot.studies.cueing_tune.verdict`).
+    mpc, mpc_lookahead : dict or None
+        With an MPCWashout: the same metrics of the model-predictive washout, the aircraft's
+        future held constant and recorded (look-ahead), each with "limiting_axis" (the pose
+        axis of the largest share) and "mpc" (its solve counters); else None.
+    goals : dict or None
+        With an MPCWashout: :func:`mpc_goals` of the row.
     """
 
     manoeuvre: str
@@ -110,6 +139,78 @@ class CueAllRow:
     tuned_genes: dict
     evaluations: int
     verdict: str
+    mpc: dict | None = None
+    mpc_lookahead: dict | None = None
+    goals: dict | None = None
+
+
+def _summary(r) -> dict:
+    out = metrics_summary(r.status, r.metrics)
+    out["limiting_axis"] = POSE_AXES[int(max(range(6), key=lambda i: r.metrics.workspace_used[i]))]
+    if "mpc" in r.settings:
+        out["mpc"] = r.settings["mpc"]
+    return out
+
+
+def mpc_cases(motion: AircraftMotion, mpc, **common) -> dict[str, dict]:
+    """The model-predictive washout on one manoeuvre, held and look-ahead.
+
+    Parameters
+    ----------
+    motion : AircraftMotion
+    mpc : MPCWashout
+        Its ``lookahead`` is set False and True for the two runs.
+    **common
+        :func:`~hexapilot.cueing.cue`'s other arguments (platform, dt, head, ...).
+
+    Returns
+    -------
+    dict
+        "mpc" and "mpc_lookahead": the runs' metrics (as :class:`CueAllRow` describes them).
+    """
+    out = {}
+    for key, ahead in (("mpc", False), ("mpc_lookahead", True)):
+        w = mpc.copy()
+        w.lookahead = ahead
+        out[key] = _summary(cue(motion, washout=w, **common))
+    return out
+
+
+def _ratio_goal(mpc_cost: float, tuned_cost: float) -> str:
+    if not (math.isfinite(mpc_cost) and math.isfinite(tuned_cost)):
+        return "no"
+    return "yes" if mpc_cost <= MPC_COST_RATIO * tuned_cost else "no"
+
+
+def mpc_goals(tuned: dict, mpc: dict, mpc_lookahead: dict) -> dict:
+    """The goals of model-predictive cueing on one manoeuvre and platform, computed.
+
+    - "cost": the MPC's cost (future held constant) at most :data:`MPC_COST_RATIO` times the
+      tuned classical washout's ("cost_lookahead": the same with the recorded future);
+    - "range": the limiting pose axis using at least :data:`MPC_RANGE_USE` of its range, or
+      every channel's RMS perceived error below :data:`MPC_SMALL_ERROR` thresholds;
+    - "workspace": neither MPC run left the workspace (both ended "ok").
+
+    Each "yes" or "no"; "cost_ratio" is the MPC's cost over the tuned classical's.
+
+    Parameters
+    ----------
+    tuned, mpc, mpc_lookahead : dict
+        The metrics of the tuned classical washout and of the two MPC runs (:class:`CueAllRow`).
+    """
+    small = all(e < MPC_SMALL_ERROR for e in mpc["rms_error_per_channel"])
+    ratio = (
+        mpc["cost"] / tuned["cost"]
+        if math.isfinite(mpc["cost"]) and math.isfinite(tuned["cost"]) and tuned["cost"] > 0
+        else math.nan
+    )
+    return {
+        "cost": _ratio_goal(mpc["cost"], tuned["cost"]),
+        "cost_lookahead": _ratio_goal(mpc_lookahead["cost"], tuned["cost"]),
+        "cost_ratio": ratio,
+        "range": "yes" if mpc["workspace_used"] >= MPC_RANGE_USE or small else "no",
+        "workspace": "yes" if mpc["status"] == "ok" and mpc_lookahead["status"] == "ok" else "no",
+    }
 
 
 @dataclass
@@ -154,6 +255,7 @@ def compare_all(
     scenario: Any = None,
     threads: int | None = None,
     progress: bool = False,
+    mpc: Any = None,
 ) -> CueAllSummary:
     """Default and tuned cueing for every manoeuvre on every platform, as numbers.
 
@@ -174,6 +276,9 @@ def compare_all(
         Evaluation threads (None: all cores).
     progress : bool
         Show the GA's progress bars.
+    mpc : MPCWashout, optional
+        Add the model-predictive washout's two runs and the goals to every row
+        (:func:`mpc_cases`, :func:`mpc_goals`).
 
     Returns
     -------
@@ -242,8 +347,11 @@ def compare_all(
             for label, g in (("default", None), ("tuned", result.best_genes)):
                 w = default_washout(platform) if g is None else problem.washout_for(g)
                 c = None if g is None else problem.controller_for(g)
-                r = cue(motion, washout=w, controller=c, **common)
-                out[label] = metrics_summary(r.status, r.metrics)
+                out[label] = _summary(cue(motion, washout=w, controller=c, **common))
+            extra = {}
+            if mpc is not None:
+                extra = mpc_cases(motion, mpc, **common)  # the default row's controller
+                extra["goals"] = mpc_goals(out["tuned"], extra["mpc"], extra["mpc_lookahead"])
             rows.append(
                 CueAllRow(
                     manoeuvre=name,
@@ -253,6 +361,7 @@ def compare_all(
                     tuned_genes=dict(zip(genes, map(float, result.best_genes))),
                     evaluations=int(result.evaluations),
                     verdict=verdict(out["default"]["cost"], out["tuned"]["cost"]),
+                    **extra,
                 )
             )
     return CueAllSummary(
@@ -315,6 +424,101 @@ def csv_rows(summary: CueAllSummary) -> list[list]:
                 + [m["workspace_used"], r.verdict]
             )
     return out
+
+
+MPC_CASES = ("default", "tuned", "mpc", "mpc_lookahead")
+"""The four washouts of a row with the MPC, in the table's order."""
+
+MPC_CSV_HEADER = (
+    ["manoeuvre", "platform", "case", "status", "cost"]
+    + [f"rms_error_{c} [thresholds]" for c in CHANNELS]
+    + ["workspace_used [-]", "limiting_axis", "goal_cost", "goal_range", "goal_workspace"]
+)
+"""Columns of ``cue_all_mpc.csv`` (``--mpc``): one line per manoeuvre, platform and case
+(:data:`MPC_CASES`); the goals (:func:`mpc_goals`) on every line of the row."""
+
+
+def mpc_csv_rows(summary: CueAllSummary) -> list[list]:
+    """The lines of ``cue_all_mpc.csv`` (:data:`MPC_CSV_HEADER`); none without the MPC.
+
+    Parameters
+    ----------
+    summary : CueAllSummary
+        As :func:`compare_all` returns.
+    """
+    out = []
+    for r in summary.rows:
+        if r.goals is None:
+            continue
+        g = r.goals
+        for case in MPC_CASES:
+            m = getattr(r, case)
+            out.append(
+                [r.manoeuvre, r.platform, case, m["status"], m["cost"]]
+                + m["rms_error_per_channel"]
+                + [m["workspace_used"], m["limiting_axis"]]
+                + [g["cost"], g["range"], g["workspace"]]
+            )
+    return out
+
+
+def render_mpc_markdown(summary: CueAllSummary) -> list[str]:
+    """The model-predictive section of REPORT.md: the comparison table, the goals and the
+    per-channel errors (no lines without the MPC).
+
+    Parameters
+    ----------
+    summary : CueAllSummary
+        As :func:`compare_all` returns.
+    """
+    rows = [r for r in summary.rows if r.goals is not None]
+    if not rows:
+        return []
+    lines = [
+        "## Model-predictive cueing against the classical washout",
+        "",
+        "Cost per washout: the preset's classical default, the classical tuned by the GA above, "
+        "the MPC with the aircraft's future held constant (what a real-time computer knows) and "
+        "with the recorded future (look-ahead, an upper bound). Goals, computed: cost, the MPC's "
+        f"cost at most {MPC_COST_RATIO:g} x the tuned classical's (look-ahead's in brackets); "
+        f"range, the MPC's limiting pose axis using at least {100 * MPC_RANGE_USE:g} % of its "
+        f"range, or every channel's RMS perceived error below {MPC_SMALL_ERROR:g} threshold; "
+        "workspace, neither MPC run leaving the workspace.",
+        "",
+        "| manoeuvre | platform | classical default | classical tuned | MPC | MPC look-ahead "
+        "| MPC / tuned | MPC's limiting axis (share) | status (MPC / look-ahead) "
+        "| cost goal | range goal | workspace goal |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        g, m, a = r.goals, r.mpc, r.mpc_lookahead
+        lines.append(
+            f"| {r.manoeuvre} | {r.platform} | {_num(r.default['cost'])} | "
+            f"{_num(r.tuned['cost'])} | {_num(m['cost'])} | {_num(a['cost'])} | "
+            f"{_num(g['cost_ratio'])} | {m['limiting_axis']} ({_num(m['workspace_used'])}) | "
+            f"{m['status']} / {a['status']} | {g['cost']} ({g['cost_lookahead']}) | "
+            f"{g['range']} | {g['workspace']} |"
+        )
+    n = len(rows)
+    met = {k: sum(r.goals[k] == "yes" for r in rows) for k in ("cost", "range", "workspace")}
+    lines += [
+        "",
+        f"Goals met: cost on {met['cost']} of {n}, range on {met['range']} of {n}, workspace on "
+        f"{met['workspace']} of {n}.",
+        "",
+        "| manoeuvre | platform | channel | RMS error [thresholds]: classical default | "
+        "classical tuned | MPC | MPC look-ahead |",
+        "| --- | --- | --- | ---: | ---: | ---: | ---: |",
+    ]
+    for r in rows:
+        for i, ch in enumerate(CHANNELS):
+            lines.append(
+                f"| {r.manoeuvre} | {r.platform} | {ch} | "
+                + " | ".join(_num(getattr(r, c)["rms_error_per_channel"][i]) for c in MPC_CASES)
+                + " |"
+            )
+    lines.append("")
+    return lines
 
 
 def render_markdown(summary: CueAllSummary, figure: str | None = None) -> str:
@@ -385,10 +589,15 @@ def render_markdown(summary: CueAllSummary, figure: str | None = None) -> str:
             + " | ".join(_num(r.tuned_genes[g]) for g in s["genes"])
             + " |"
         )
+    lines += [""] + render_mpc_markdown(summary)
+    mpc_file = (
+        ", `cue_all_mpc.csv` (the model-predictive comparison)"
+        if any(r.goals is not None for r in summary.rows)
+        else ""
+    )
     lines += [
-        "",
-        "Files: `cue_all.csv` (these numbers, one line per case), `cue_all.json` (the summary), "
-        "`motions/` (the manoeuvres as flown).",
+        "Files: `cue_all.csv` (these numbers, one line per case), `cue_all.json` (the summary)"
+        f"{mpc_file}, `motions/` (the manoeuvres as flown).",
         "",
     ]
     return "\n".join(lines)
