@@ -70,7 +70,8 @@ add_library(hexapilot_core STATIC
   cpp/src/motion_pipeline.cpp
   cpp/src/motion_computer.cpp
   cpp/src/pipeline.cpp
-  cpp/src/mpc.cpp)
+  cpp/src/mpc.cpp
+  cpp/src/motion_mpc.cpp)
 # The cueing stages after the platform round every operation as the NumPy and SciPy reference
 # does (tests/reference/cueing_reference.py): no fused multiply-adds there, so the vestibular
 # filters' slow poles do not accumulate a difference and the compensated sums stay exact.
@@ -173,7 +174,8 @@ if(HEXAPILOT_TESTS)
     tests/cpp/test_adapter.cpp
     tests/cpp/test_motion_core.cpp
     tests/cpp/test_recorder.cpp
-    tests/cpp/test_motion_pipeline.cpp)
+    tests/cpp/test_motion_pipeline.cpp
+    tests/cpp/test_motion_mpc.cpp)
   target_link_libraries(hexapilot_tests PRIVATE hexapilot_core GTest::gtest_main)
   include(GoogleTest)
   gtest_discover_tests(hexapilot_tests DISCOVERY_TIMEOUT 120)

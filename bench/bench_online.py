@@ -4,6 +4,7 @@
     python bench/bench_online.py --minutes 5 --load ga     # with a GA on every core beside it
     python bench/bench_online.py --delay                   # the Part 60 transport delay through UDP
     python bench/bench_online.py --minutes 0.2 --delay     # a quick look (about 30 s)
+    python bench/bench_online.py --minutes 5 --washout mpc # the MPC in the loop (its solves)
 
 The soak: `hexapilot serve`'s computer (in this process; its loop is a C++ thread with
 SCHED_FIFO where allowed) at 1 kHz on the prototype, recording into a temporary session folder,
@@ -12,7 +13,11 @@ JSBSim's F-16 turn and doublet in a loop at 60 Hz. Printed: tick compute time p5
 deadline misses and their rate; input-to-output latency (a datagram's kernel arrival to the send
 of the first command that used it) p50, p99, max; the load average before and after; against the
 targets (tick p99 < 50 us, max < 500 us; no miss in 5 minutes quiet, < 0.01 % loaded; latency
-p99 < 1.5 ms).
+p99 < 1.5 ms). With ``--washout mpc`` the computer runs the model-predictive washout
+(MPCWashout's defaults; its solves on a thread of their own, docs/online.md): also printed, its
+solves, the solve time p50, p99, max (wall and the solver thread's CPU time), the solves whose
+plan was not back within the control period (late), the solver's failures and the washout
+failures the computer fell back from.
 
 The transport delay: the objective motion cueing test's step of each direct channel
 (hexapilot.cueing.delay.DELAY_TESTS, DEFAULT_AMPLITUDES), sent as hexapilot MDA packets at
@@ -125,7 +130,11 @@ def _ga_load(seconds: float):
     )
 
 
-def soak(minutes: float, load: str | None) -> dict:
+def _washout(kind: str):
+    return _core.MPCWashout() if kind == "mpc" else None
+
+
+def soak(minutes: float, load: str | None, washout: str = "classical") -> dict:
     p = _core.Platform()
     motion = [fly("f16", m, rate=60.0) for m in ("turn", "doublet")]
     packets = []
@@ -134,7 +143,9 @@ def soak(minutes: float, load: str | None) -> dict:
         packets += [pk.fgnetfdm_from_motion(f[k], w[k]) for k in range(t.size)]
     folder = Path(tempfile.mkdtemp(prefix="bench_online_"))
     drain = Drain()
-    mc = make_computer(p, "127.0.0.1:0", send=drain.address, out=str(folder))
+    mc = make_computer(
+        p, "127.0.0.1:0", send=drain.address, out=str(folder), washout=_washout(washout)
+    )
     before = _load()
     ga = _ga_load(minutes * 60) if load == "ga" else None
     if ga is not None:
@@ -171,6 +182,8 @@ def soak(minutes: float, load: str | None) -> dict:
         "wake_late_us": s["wake_late_us"],
         "latency_us": s["latency_us"],
         "commands_received": drain.count,
+        "washout": washout,
+        "washout_summary": s.get("washout", {}),
         "states": [x["state"] for x in s["states"]],
         "folder": str(folder),
     }
@@ -268,14 +281,21 @@ def main(argv=None) -> int:
     ap.add_argument("--load", choices=("ga",), help="a GA beside the computer")
     ap.add_argument("--delay", action="store_true", help="also the transport delay through UDP")
     ap.add_argument("--no-soak", action="store_true", help="only the transport delay")
+    ap.add_argument(
+        "--washout",
+        choices=("classical", "mpc"),
+        default="classical",
+        help="the computer's washout (default classical)",
+    )
     args = ap.parse_args(argv)
     report = {}
     if not args.no_soak:
-        r = soak(args.minutes, args.load)
+        r = soak(args.minutes, args.load, args.washout)
         report["soak"] = r
         t, lat = r["tick_us"], r["latency_us"]
         print(
-            f"soak {r['minutes']:g} min ({r['load']}), load average before {r['loadavg_before']}, "
+            f"soak {r['minutes']:g} min ({r['load']}, washout {r['washout']}), "
+            f"load average before {r['loadavg_before']}, "
             f"median during {r['loadavg_during_median']:.2f}, after {r['loadavg_after']}; realtime {r['realtime']}"
         )
         print(
@@ -291,6 +311,24 @@ def main(argv=None) -> int:
             f"max < {TARGETS['tick_max_us']} us ({'met' if t['max'] < 500 else 'NOT met'}), "
             f"latency p99 < {TARGETS['latency_p99_us']} us ({'met' if lat['p99'] < 1500 else 'NOT met'})"
         )
+        w = r["washout_summary"]
+        solver = w.get("solver")
+        if solver:
+            sw, sc = solver["solve_us"], solver["solve_cpu_us"]
+            print(
+                "| solves | late (missed the control period) | solver failures | washout failures "
+                "| solve p50 / p99 / max [us] | solve CPU p50 / p99 / max [us] |"
+            )
+            print("| ---: | ---: | ---: | ---: | ---: | ---: |")
+            print(
+                f"| {solver['solves']} | {solver['late']} | {solver['failures']} | "
+                f"{w['failures']} | {sw['p50']} / {sw['p99']} / {sw['max']} | "
+                f"{sc['p50']} / {sc['p99']} / {sc['max']} |"
+            )
+            print(
+                f"solver thread SCHED_FIFO: {solver['solver_realtime']}; control period "
+                f"{1e3 * solver['control_period_s']:g} ms"
+            )
     if args.delay or args.no_soak:
         d = delay_through_udp()
         report["delay"] = d

@@ -3,6 +3,7 @@
 
 #include "common.hpp"
 #include "hexapilot/motion_computer.hpp"
+#include "hexapilot/motion_mpc.hpp"
 #include "hexapilot/motion_pipeline.hpp"
 #include "hexapilot/preset.hpp"
 
@@ -167,6 +168,7 @@ py::dict default_settings() {
 // the adapter, the computer.
 struct Server {
   Platform platform;
+  ThreadedMpcWashout* mpc = nullptr;  // the pipeline's washout when it is the MPC
   std::unique_ptr<MotionPipeline> pipeline;
   std::unique_ptr<SimulatedAdapter> adapter;
   std::unique_ptr<MotionComputer> computer;
@@ -175,18 +177,28 @@ struct Server {
 // The same, stepped by hand (a replay): no clock, no socket.
 struct Replay {
   Platform platform;
+  ThreadedMpcWashout* mpc = nullptr;
   std::unique_ptr<MotionPipeline> pipeline;
   std::unique_ptr<SimulatedAdapter> adapter;
   MotionCounters counters;
   std::unique_ptr<MotionCore> core;
 };
 
-// Any washout of the pipeline, at the loop's dt: a ClassicalWashout (its parameters).
-std::unique_ptr<Washout> washout_of(const py::object& w, const Platform& platform, double dt) {
+// Any washout of the pipeline, at the loop's dt: a ClassicalWashout (its parameters), or an
+// MPCWashout (its parameters: the MPC with its solves on a thread of its own when `threaded`, at
+// SCHED_FIFO `priority` when > 0; motion_mpc.hpp), then *mpc points at it.
+std::unique_ptr<Washout> washout_of(const py::object& w, const Platform& platform, double dt,
+                                    const Vec3& head, bool threaded, int priority, ThreadedMpcWashout** mpc) {
   const Params& p = platform.params();
   if (py::isinstance<WashoutParams>(w))
     return std::make_unique<ClassicalWashout>(w.cast<const WashoutParams&>(), p.home_pose, p.gravity, dt);
-  throw py::type_error("washout must be a ClassicalWashout, got " +
+  if (py::isinstance<MpcParams>(w)) {
+    auto m = std::make_unique<ThreadedMpcWashout>(platform, w.cast<const MpcParams&>(), dt, head, threaded,
+                                                  priority);
+    *mpc = m.get();
+    return m;
+  }
+  throw py::type_error("washout must be a ClassicalWashout or an MPCWashout, got " +
                        std::string(py::str(py::type::handle_of(w).attr("__name__"))));
 }
 
@@ -224,10 +236,13 @@ std::unique_ptr<Washout> with_fault(std::unique_ptr<Washout> inner, const py::ob
 // plant), and the simulated drive when `actuator` (a dict) is given.
 template <class T>
 void build_stages(T& t, const Controller& controller, const py::object& washout, const py::object& fault,
-                  const py::object& actuator, double rate, const Vec3& head) {
+                  const py::object& actuator, double rate, const Vec3& head, bool threaded, int priority) {
   const double dt = 1.0 / rate;
-  t.pipeline = std::make_unique<MotionPipeline>(
-      t.platform, controller, with_fault(washout_of(washout, t.platform, dt), fault), dt, head);
+  std::unique_ptr<Washout> w = washout_of(washout, t.platform, dt, head, threaded, priority, &t.mpc);
+  // The fault's double wraps a copy (unthreaded, its statistics its own): no solver section then.
+  if (!fault.is_none()) t.mpc = nullptr;
+  t.pipeline =
+      std::make_unique<MotionPipeline>(t.platform, controller, with_fault(std::move(w), fault), dt, head);
   if (actuator.is_none()) return;
   SimulatedAdapterSettings s;
   for (auto item : actuator.cast<py::dict>()) {
@@ -295,7 +310,8 @@ void init_online(py::module_& m) {
   py::class_<Server>(m, "MotionComputer", R"doc(
 The motion computer's loop thread (C++): MotionComputer(platform, controller, washout, listen, *,
 send="", out="", duration=0, realtime=True, priority=80, head=(0, 0, 0.25), actuator=None,
-washout_fault=None, settings_json="", platform_name="", **settings). ``washout``: a ClassicalWashout.
+washout_fault=None, settings_json="", platform_name="", **settings). ``washout``: a ClassicalWashout,
+or an MPCWashout (its solves on a thread of their own; session.json's washout.solver).
 ``actuator`` (a dict: delay [s], bandwidth [Hz], fail_after) runs the simulated drive instead of the
 simulated mechanism. ``washout_fault`` (a dict: kind "failed" or "nonfinite", at, count, every_reset)
 makes the washout fail on cue (a test double: docs/online.md, "Washout failures"). ``settings`` are
@@ -318,9 +334,13 @@ motion_settings_defaults()'s keys.)doc")
              cs.settings_json = settings_json;
              cs.platform = platform_name;
              const Vec3 h = head.is_none() ? default_head() : as_vector<3>(head, "head");
-             build_stages(*s, controller, washout, washout_fault, actuator, cs.motion.rate_hz, h);
+             // The MPC's solver thread one priority below the loop's (the tick preempts it).
+             build_stages(*s, controller, washout, washout_fault, actuator, cs.motion.rate_hz, h, true,
+                          realtime ? std::max(1, priority - 1) : 0);
              TickPipeline* pipe = s->pipeline.get();
              s->computer = std::make_unique<MotionComputer>(s->platform, pipe, s->adapter.get(), cs);
+             if (ThreadedMpcWashout* m = s->mpc)
+               s->computer->set_washout_section([m] { return m->stats_json(); });
              return s;
            }),
            py::arg("platform"), py::arg("controller"), py::arg("washout"), py::arg("listen"), py::kw_only(),
@@ -374,7 +394,7 @@ receive(data) per datagram of a tick, then tick(missed) -> the command packet (b
              r->platform = platform;
              const MotionSettings ms = motion_settings(kw);
              const Vec3 h = head.is_none() ? default_head() : as_vector<3>(head, "head");
-             build_stages(*r, controller, washout, washout_fault, actuator, ms.rate_hz, h);
+             build_stages(*r, controller, washout, washout_fault, actuator, ms.rate_hz, h, false, 0);
              r->core = std::make_unique<MotionCore>(r->platform, r->pipeline.get(), r->adapter.get(), ms,
                                                     r->counters);
              return r;

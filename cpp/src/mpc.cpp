@@ -313,6 +313,10 @@ struct MpcWashout::Impl {
   const double* rec_rate = nullptr;
   int rec_samples = 0;
   MpcStatus last_status = MpcStatus::ok;
+  // External plans (set_external_plans): the plan given for the next solve sample, and whether the
+  // last solve sample had none.
+  bool external = false, have_plan = false, late = false;
+  Plan given;
   WashoutTrace trace;
 
   Impl(const Platform& pl, const MpcParams& params, double dt_, const Vec3& h)
@@ -732,7 +736,19 @@ struct MpcWashout::Impl {
   MpcStatus step(const Vec3& force, const Vec3& rate, const AircraftFuture* future, MpcSample& out) {
     MpcStatus status = MpcStatus::ok;
     const bool finite = force.allFinite() && rate.allFinite();
-    if (k % per_solve == 0) {
+    if (k % per_solve == 0) late = false;
+    if (k % per_solve == 0 && external) {
+      if (have_plan && finite) {
+        a = given.a;
+        status = given.status;
+      } else {
+        late = have_plan ? false : true;
+        status = have_plan ? MpcStatus::solver_failed : MpcStatus::ok;
+        fallback();
+      }
+      have_plan = false;
+      a_prev = a;
+    } else if (k % per_solve == 0) {
       if (finite) {
         status = solve(force, rate, future);
       } else {
@@ -768,6 +784,7 @@ void MpcWashout::reset(const Vec3& force, const Vec3& rate) {
   impl_->current.force = force, impl_->current.rate = rate;
   impl_->started = true, impl_->done = false;
   impl_->last_status = MpcStatus::ok;
+  impl_->late = impl_->have_plan = false;
   impl_->trace = WashoutTrace();
 }
 StageStatus MpcWashout::reset(const AircraftSample& first) {
@@ -788,6 +805,42 @@ std::unique_ptr<Washout> MpcWashout::clone() const {
   return c;
 }
 MpcStatus MpcWashout::last_status() const { return impl_->last_status; }
+WashoutFailure MpcWashout::failure() const {
+  if (impl_->late) return WashoutFailure::late;
+  if (impl_->last_status == MpcStatus::solver_failed) return WashoutFailure::failed;
+  if (impl_->last_status == MpcStatus::infeasible_start) return WashoutFailure::infeasible;
+  return WashoutFailure::none;
+}
+void MpcWashout::set_external_plans(bool on) { impl_->external = on, impl_->have_plan = false; }
+void MpcWashout::give_plan(const Plan& plan) { impl_->given = plan, impl_->have_plan = true; }
+int MpcWashout::samples_per_solve() const { return impl_->per_solve; }
+void MpcWashout::predicted_start(int samples, const Vec3& force, const Vec3& rate, Start& out) const {
+  const Impl& m = *impl_;
+  Vec6 u = m.u, ud = m.ud;
+  Eigen::Matrix<double, kFilt, 1> e = m.e;
+  for (int i = 0; i < samples; ++i) {  // as step() between solves
+    Vec3 f, w;
+    head_motion(u, ud, m.a, m.head, m.g, f, w);
+    e = m.Fd * e + m.Fb * stack(f - force, w - rate);
+    u += ud * m.dt + 0.5 * m.a * m.dt * m.dt;
+    ud += m.a * m.dt;
+  }
+  out.u = u, out.u_dot = ud, out.a_prev = m.a;
+  for (int i = 0; i < kFilt; ++i) out.e[i] = e[i];
+  out.force = force, out.rate = rate;
+}
+void MpcWashout::solve_from(const Start& st, Plan& out) {
+  static_assert(kFilterStates == kFilt, "the filter's state size");
+  Impl& m = *impl_;
+  m.u = st.u, m.ud = st.u_dot, m.a_prev = st.a_prev;
+  for (int i = 0; i < kFilt; ++i) m.e[i] = st.e[i];
+  const long iterations = m.counters.iterations;
+  out.status = m.solve(st.force, st.rate, nullptr);
+  out.a = m.a;
+  out.solve_time = m.counters.last_solve_time;
+  out.solve_cpu_time = m.counters.last_solve_cpu_time;
+  out.iterations = static_cast<int>(m.counters.iterations - iterations);
+}
 void MpcWashout::set_recording(const double* force, const double* rate, int samples) {
   impl_->rec_force = force, impl_->rec_rate = rate, impl_->rec_samples = force && rate ? samples : 0;
 }

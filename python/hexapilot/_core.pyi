@@ -1045,7 +1045,8 @@ class MotionComputer:
     """
     The motion computer's loop thread (C++): MotionComputer(platform, controller, washout, listen, *,
     send="", out="", duration=0, realtime=True, priority=80, head=(0, 0, 0.25), actuator=None,
-    washout_fault=None, settings_json="", platform_name="", **settings). ``washout``: a ClassicalWashout.
+    washout_fault=None, settings_json="", platform_name="", **settings). ``washout``: a ClassicalWashout,
+    or an MPCWashout (its solves on a thread of their own; session.json's washout.solver).
     ``actuator`` (a dict: delay [s], bandwidth [Hz], fail_after) runs the simulated drive instead of the
     simulated mechanism. ``washout_fault`` (a dict: kind "failed" or "nonfinite", at, count, every_reset)
     makes the washout fail on cue (a test double: docs/online.md, "Washout failures"). ``settings`` are

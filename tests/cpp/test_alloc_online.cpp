@@ -10,9 +10,11 @@
 
 #include <array>
 #include <cmath>
+#include <memory>
 #include <vector>
 
 #include "hexapilot/motion_core.hpp"
+#include "hexapilot/motion_mpc.hpp"
 #include "hexapilot/motion_pipeline.hpp"
 #include "hexapilot/recorder.hpp"
 
@@ -146,6 +148,34 @@ TEST(NoAllocationOnline, MotionComputerTicksThroughWashoutFailuresAndTheirFallba
   EXPECT_GE(counters.washout_failures.load(), 2u);
   EXPECT_EQ(sink.washout, static_cast<long>(counters.washout_failures.load()));
   EXPECT_EQ(core.state(), MotionState::settled);
+}
+
+// The MPC washout (motion_mpc.hpp) through a whole session: with its solves in the tick (a
+// replay's protocol: every solve's allocations would be the tick's) and on their own thread (the
+// count is the process's: the solver thread's allocations count as well).
+long mpc_session(bool threaded) {
+  const Platform p;
+  const Controller ctrl(p, Gains());
+  auto mpc = std::make_unique<ThreadedMpcWashout>(p, MpcParams(), 1e-3, default_head(), threaded);
+  const ThreadedMpcWashout* w = mpc.get();
+  MotionPipeline pipe(p, ctrl, std::move(mpc), 1e-3);
+  MotionCounters counters;
+  MotionCore core(p, &pipe, nullptr, quick(HostFormat::fgnetfdm, HostMode::mda), counters);
+  core.request(HostCommand::engage);
+  const long n = motion_ticks(core, 4000, HostFormat::fgnetfdm);
+  EXPECT_EQ(core.state(), MotionState::settled);
+  // The MPC cued (unpaced ticks outrun the solver thread: its plans are late, each a fallback).
+  EXPECT_GT(w->stats().solves.load(), threaded ? 0u : 100u);
+  EXPECT_EQ(w->stats().failures.load(), 0u);
+  return n;
+}
+
+TEST(NoAllocationOnline, MotionComputerTicksOnTheMpcWithItsSolvesInTheTick) {
+  EXPECT_EQ(mpc_session(false), 0);
+}
+
+TEST(NoAllocationOnline, MotionComputerTicksOnTheMpcWithItsSolvesOnTheirThread) {
+  EXPECT_EQ(mpc_session(true), 0);
 }
 
 TEST(NoAllocationOnline, MotionComputerTicksOnTheSimulatedDrive) {

@@ -280,6 +280,95 @@ def test_a_washout_failure_falls_back_to_neutral_cues_again_and_is_recorded(sess
     assert again.tobytes() == s.commands.tobytes()
 
 
+def test_a_session_with_the_mpc_washout_stays_ok_and_records_its_solver(session_dir):
+    """``serve --washout mpc``'s computer: the MPC's solves on their own thread at 100 Hz inside
+    the 1 kHz loop (SCHED_FIFO where allowed, the solver one priority below the loop); the
+    session engages, cues and parks with no fault, no washout failure and no late plan, inside
+    the envelope; session.json's washout.solver says the solves; the replay (its solves in the
+    tick, the same protocol) gives the commands bit for bit."""
+    p = _core.Platform()
+    motion = fly("f16", "doublet", duration=3.0, rate=60.0)
+    mc = make_computer(
+        p,
+        "127.0.0.1:0",
+        format="hexapilot",
+        out=str(session_dir),
+        washout=_core.MPCWashout(),
+        **FAST,
+    )
+    mc.start()
+    try:
+        send_motion(motion, f"127.0.0.1:{mc.port}", "hexapilot", rate=100.0)
+        t = time.monotonic()
+        while mc.state != "settled" and time.monotonic() - t < 3.0:
+            time.sleep(0.01)
+    finally:
+        park_and_stop(mc)
+    s = read_session(session_dir)
+    runs = _state_runs(s)
+    assert runs[runs[0] == "settled" :] == ["engaging", "engaged", "parking", "settled"]
+    assert s.summary["faults"] == []
+    assert s.summary["settings"]["washout"] == "mpc"
+    w = s.summary["washout"]
+    assert w["failures"] == 0
+    solver = w["solver"]
+    assert solver["kind"] == "mpc" and solver["threaded"]
+    assert solver["control_period_s"] == _core.MPCWashout().control_period
+    # One solve per control period of the washout's steps (engaged, and the fade-out before
+    # the park), counted by the ticks in those states.
+    period = round(solver["control_period_s"] * s.rate_hz)
+    cueing = int(np.count_nonzero(s.commands["cue_force"][:, 2] != 0.0))
+    assert abs(solver["solves"] - cueing / period) <= 2
+    assert solver["late"] == 0 and solver["failures"] == 0
+    for key in ("solve_us", "solve_cpu_us"):
+        q = solver[key]
+        assert 0 < q["p50"] <= q["p99"] <= q["max"] + 10.0  # 10 us bins
+    assert solver["solve_us"]["max"] < 1e6 * solver["control_period_s"]
+    engaged = s.commands["state"] == 2
+    assert np.ptp(s.commands["pose_command"][engaged], axis=0).max() > 1e-3  # it cued
+    _inside_the_envelope(p, [pk.decode_command(r.tobytes()) for r in s.commands])
+    again = replay_session(s)
+    assert again.tobytes() == s.commands.tobytes()
+
+
+def test_an_mpc_solver_failure_falls_back_and_is_recorded(session_dir):
+    """The MPC's solver failing for real on its thread (ProxQP held to one iteration, short of
+    its tolerance): the plan is the MPC's safe command, the computer falls back as for any
+    washout failure (a profile to neutral, engaged again), no fault; session.json counts the
+    failures, by reason and in the solver's section, and events.jsonl has each."""
+    p = _core.Platform()
+    motion = fly("f16", "doublet", duration=3.0, rate=60.0)
+    mc = make_computer(
+        p,
+        "127.0.0.1:0",
+        format="hexapilot",
+        out=str(session_dir),
+        washout=_core.MPCWashout(max_iterations=1, tolerance=1e-14),
+        **FAST,
+    )
+    mc.start()
+    try:
+        send_motion(motion, f"127.0.0.1:{mc.port}", "hexapilot", rate=100.0)
+        t = time.monotonic()
+        while mc.state != "settled" and time.monotonic() - t < 3.0:
+            time.sleep(0.01)
+    finally:
+        park_and_stop(mc)
+    s = read_session(session_dir)
+    runs = _state_runs(s)
+    i = runs.index("engaged")
+    assert runs[i : i + 3] == ["engaged", "engaging", "engaged"]
+    assert s.summary["faults"] == []
+    w = s.summary["washout"]
+    assert w["failures"] >= 1
+    assert w["failed_by"]["failed"] == w["failures"]
+    assert w["solver"]["failures"] >= w["failures"]
+    assert w["solver"]["late"] == 0
+    events = [e for e in s.events if e["event"] == "washout_failure"]
+    assert len(events) == w["failures"] and {e["reason"] for e in events} == {"failed"}
+    _inside_the_envelope(p, [pk.decode_command(r.tobytes()) for r in s.commands])
+
+
 _KILLED_SERVER = """
 import sys, time
 from hexapilot import _core

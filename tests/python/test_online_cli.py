@@ -12,6 +12,7 @@ import threading
 import time
 
 import numpy as np
+import pytest
 
 from hexapilot.cli import main
 from hexapilot.cueing.flight import fly
@@ -100,6 +101,24 @@ def test_serve_records_what_send_drives(tmp_path):
         )
         == 0
     )
+
+
+def test_serve_takes_the_mpc_washout(tmp_path, capsys):
+    """`serve --washout mpc`: the session records the washout and the MPC solver's section
+    (no host: no cueing, so no solve), and the closing line names the solver."""
+    out = tmp_path / "session"
+    args = ["serve", "--listen", f"127.0.0.1:{_free_port()}", "--out", str(out)]
+    assert main([*args, "--washout", "mpc", "--duration", "1", "--no-realtime"]) == 0
+    summary = json.loads((out / "session.json").read_text())
+    assert summary["settings"]["washout"] == "mpc"
+    solver = summary["washout"]["solver"]
+    assert solver["kind"] == "mpc" and solver["threaded"]
+    assert solver["solves"] == solver["late"] == solver["failures"] == 0
+    assert "MPC 0 solves" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as refused:  # argparse's choices
+        main([*args, "--washout", "linear", "--duration", "1"])
+    assert refused.value.code == 2
+    assert "--washout" in capsys.readouterr().err
 
 
 def test_fly_live_sends_flightgear_packets_at_its_rate(capsys):

@@ -191,6 +191,37 @@ class MpcWashout final : public Washout {
   const WashoutTrace* trace() const override;
   std::unique_ptr<Washout> clone() const override;
   MpcStatus last_status() const;
+  // The motion computer's use (docs/online.md): the Washout interface's failure() of the last
+  // sample (solver_failed: failed, infeasible_start: infeasible, a plan not given: late).
+  WashoutFailure failure() const override;
+
+  // --- The solve apart from the stepping, for a solve on a thread of its own (motion_mpc.hpp) ---
+  // What a solve starts from: the reference's pose and rate, the acceleration applied last, the
+  // perceived error's filter state, and the aircraft's sample the horizon holds.
+  static constexpr int kFilterStates = 15;
+  struct Start {
+    Vec6 u = Vec6::Zero(), u_dot = Vec6::Zero(), a_prev = Vec6::Zero();
+    double e[kFilterStates] = {};
+    Vec3 force = Vec3::Zero(), rate = Vec3::Zero();
+  };
+  // A solve's first block: the acceleration applied over the control period (the safe command's
+  // after a failure), its status and cost.
+  struct Plan {
+    Vec6 a = Vec6::Zero();
+    MpcStatus status = MpcStatus::ok;
+    double solve_time = 0.0, solve_cpu_time = 0.0;  // wall and thread CPU time [s]
+    int iterations = 0;
+  };
+  // External plans: step() does not solve; at a solve sample it applies the plan given last
+  // (give_plan, taken once), or without one its safe command, reported late (failure()).
+  void set_external_plans(bool on);
+  void give_plan(const Plan& plan);
+  // The start of the solve due `samples` samples from now: the state advanced with the current
+  // acceleration held, the perceived error with the aircraft's sample (force, rate) held.
+  void predicted_start(int samples, const Vec3& force, const Vec3& rate, Start& out) const;
+  // A solve from `start` (this washout's state set from it; its warm start and last plan kept).
+  void solve_from(const Start& start, Plan& out);
+  int samples_per_solve() const;
   // The recorded aircraft motion (row-major samples x 3, not copied: it must outlive the run) from
   // which a washout with params.lookahead takes its future at each sample; null for none (the
   // current sample is then held over the horizon).

@@ -10,6 +10,7 @@ from __future__ import annotations
 import sys
 
 from hexapilot import io as hio
+from hexapilot._core import MPCWashout
 from hexapilot.cli.options import CliError, add_platform_option, eprint, platform_from_arg
 from hexapilot.online.computer import DEFAULT_SETTINGS, FORMATS, make_computer, run_session
 from hexapilot.online.host import parse_address
@@ -110,6 +111,13 @@ def register(sub) -> None:
         help="the simulated actuators' first-order lag (0: none)",
     )
     p.add_argument(
+        "--washout",
+        choices=("classical", "mpc"),
+        default="classical",
+        help="classical (the platform's preset washout, default) or mpc (MPCWashout's "
+        "defaults: the model-predictive washout, its solves on a thread of their own)",
+    )
+    p.add_argument(
         "--no-realtime", action="store_true", help="do not ask for SCHED_FIFO and mlockall"
     )
     p.add_argument(
@@ -179,6 +187,16 @@ def _status_line(computer):
     return show
 
 
+def _solver_line(summary) -> str:
+    solver = summary.get("washout", {}).get("solver")
+    if not solver:
+        return ""
+    return (
+        f"MPC {solver['solves']} solves, p99 {solver['solve_us']['p99']} us, "
+        f"{solver['late']} late, {solver['failures']} failed; "
+    )
+
+
 def cmd_serve(args) -> int:
     """`hexapilot serve`: run the motion computer; returns the exit code (0 parked, 1 ended
     in a fault or could not park, 2 bad input).
@@ -225,6 +243,7 @@ def cmd_serve(args) -> int:
                 send=args.send,
                 out=out,
                 actuator=actuator,
+                washout=MPCWashout() if args.washout == "mpc" else None,
                 realtime=not args.no_realtime,
                 platform_name=platform_name,
                 **settings,
@@ -251,7 +270,9 @@ def cmd_serve(args) -> int:
         eprint(
             f"hexapilot serve: {s['ticks']} ticks, {s['deadline_misses']} deadline misses, "
             f"tick p99 {s['tick_us']['p99']} us, latency p99 {s['latency_us']['p99']} us; "
-            f"ended {result.state}" + (" (interrupted)" if result.interrupted else "")
+            + _solver_line(s)
+            + f"ended {result.state}"
+            + (" (interrupted)" if result.interrupted else "")
         )
         return 0 if result.parked and result.state == "settled" else 1
 

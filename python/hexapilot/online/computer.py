@@ -89,9 +89,10 @@ def make_computer(
         The session folder to record into (it must exist; "" records nothing).
     controller : Controller, optional
         Default :func:`~hexapilot.cueing.chain.default_controller` of the platform.
-    washout : ClassicalWashout, optional
-        Any washout of the cueing pipeline; default
-        :func:`~hexapilot.cueing.chain.default_washout` of the platform.
+    washout : ClassicalWashout or MPCWashout, optional
+        Any washout of the cueing pipeline (an MPCWashout solves on a thread of its own,
+        docs/online.md); default :func:`~hexapilot.cueing.chain.default_washout` of the
+        platform.
     actuator : mapping, optional
         The simulated drive instead of the simulated mechanism: ``delay`` [s], ``bandwidth``
         [Hz], ``fail_after`` (ticks).
@@ -176,11 +177,11 @@ def make_replay(
 
 
 def washout_kind(washout) -> str:
-    """The name a session records for its washout: "classical".
+    """The name a session records for its washout: "classical" or "mpc".
 
     Parameters
     ----------
-    washout : ClassicalWashout
+    washout : ClassicalWashout or MPCWashout
 
     Returns
     -------
@@ -188,7 +189,11 @@ def washout_kind(washout) -> str:
     """
     if isinstance(washout, _core.ClassicalWashout):
         return "classical"
-    raise TypeError(f"washout must be a ClassicalWashout, got {type(washout).__name__}")
+    if isinstance(washout, _core.MPCWashout):
+        return "mpc"
+    raise TypeError(
+        f"washout must be a ClassicalWashout or an MPCWashout, got {type(washout).__name__}"
+    )
 
 
 @dataclass
@@ -309,8 +314,9 @@ def replay_session(session, platform=None, controller=None, washout=None):
         Default the session's own (:func:`session_platform`).
     controller : Controller, optional
         Default the platform's default controller (what ``serve`` runs).
-    washout : ClassicalWashout, optional
-        Default the platform's default washout.
+    washout : ClassicalWashout or MPCWashout, optional
+        Default the session's (the platform's default washout, or MPCWashout's defaults for a
+        session that ran the MPC).
 
     Returns
     -------
@@ -322,6 +328,8 @@ def replay_session(session, platform=None, controller=None, washout=None):
     platform = session_platform(session.summary) if platform is None else platform
     if platform is None:
         raise ValueError(f"{session.folder}: session.json names no platform; pass platform=")
+    if washout is None and settings.get("washout") == "mpc":
+        washout = _core.MPCWashout()  # serve --washout mpc: MPCWashout's defaults
     keys = {k: settings[k] for k in DEFAULT_SETTINGS if k in settings}
     fmt = keys.pop("format", "fgnetfdm")
     replay = make_replay(
