@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "hexapilot/envelope.hpp"
+#include "hexapilot/motion_core.hpp"
 #include "hexapilot/sequencer.hpp"
 
 namespace hexapilot {
@@ -124,6 +125,11 @@ SessionRecorder::~SessionRecorder() {
   stop();
   for (std::FILE* f : {f_commands_, f_ticks_, f_inputs_, f_events_})
     if (f) std::fclose(f);
+}
+
+void SessionRecorder::set_washout_section(std::function<std::string()> f) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  washout_section_ = std::move(f);
 }
 
 void SessionRecorder::set_telemetry(std::function<void(const CommandRecord&, const std::string&)> f,
@@ -276,6 +282,11 @@ void SessionRecorder::drain(bool final) {
       case EventKind::adapter:
         line += ", \"event\": \"adapter_error\"";
         break;
+      case EventKind::washout:
+        line += std::string(", \"event\": \"washout_failure\", \"reason\": ") +
+                quoted(cue_status_name(static_cast<CueStatus>(e.code))) +
+                ", \"failures\": " + number(e.value[0]);
+        break;
       case EventKind::request: {
         const char* names[] = {"none", "engage", "park", "reset"};
         line += std::string(", \"event\": \"request\", \"command\": \"") + names[e.code & 3] + "\"";
@@ -346,6 +357,13 @@ std::string SessionRecorder::summary_locked(bool complete) const {
     s += std::string(l > 1 ? ", " : "") + quoted(envelope_limit_name(static_cast<EnvelopeLimit>(l))) + ": " +
          count(counters_.limited_by[l]);
   s += "}},\n";
+  s += "  \"washout\": {\"failures\": " + count(counters_.washout_failures) + ", \"failed_by\": {";
+  for (int c = 2; c < kCueStatuses; ++c)
+    s += std::string(c > 2 ? ", " : "") + quoted(cue_status_name(static_cast<CueStatus>(c))) + ": " +
+         count(counters_.washout_failed_by[c]);
+  s += "}";
+  if (washout_section_) s += ", \"solver\": " + washout_section_();
+  s += "},\n";
   s += "  \"states\": [";
   for (std::size_t i = 0; i < states_.size(); ++i) {
     s += std::string(i ? ", " : "") + "{\"time\": " + number(states_[i].time) +
