@@ -311,6 +311,7 @@ def main(argv=None) -> int:
             f"max < {TARGETS['tick_max_us']} us ({'met' if t['max'] < 500 else 'NOT met'}), "
             f"latency p99 < {TARGETS['latency_p99_us']} us ({'met' if lat['p99'] < 1500 else 'NOT met'})"
         )
+        print(f"states: {' -> '.join(r['states'])}; max miss streak {r['max_miss_streak']}")
         w = r["washout_summary"]
         solver = w.get("solver")
         if solver:

@@ -736,7 +736,7 @@ struct MpcWashout::Impl {
   MpcStatus step(const Vec3& force, const Vec3& rate, const AircraftFuture* future, MpcSample& out) {
     MpcStatus status = MpcStatus::ok;
     const bool finite = force.allFinite() && rate.allFinite();
-    if (k % per_solve == 0) late = false;
+    late = false;  // a late plan is the solve sample's failure (the held command after it is not)
     if (k % per_solve == 0 && external) {
       if (have_plan && finite) {
         a = given.a;

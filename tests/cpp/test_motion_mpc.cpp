@@ -57,17 +57,24 @@ TEST(ThreadedMpcWashout, APlanNotBackByItsSolveSampleIsLateAndCounted) {
   trim.force = Vec3(0.0, 0.0, g);
   mpc.reset(trim);
   Desired d;
-  bool late_seen = false;
-  for (int k = 1; k <= 200; ++k) {  // as fast as the loop runs, far faster than 1 kHz
-    const bool pending = mpc.emitted() % 10 == 0 && mpc.plan_pending();
+  const MpcParams params;
+  const double w = params.fallback_frequency;
+  const Vec6 home = p.params().home_pose;
+  uint64_t late_seen = 0;
+  for (int k = 1; k <= 200; ++k) {  // as fast as the loop runs, far faster than 1 kHz: plans late
     mpc.step(sample(k * dt, g), d);
     EXPECT_TRUE(d.u.allFinite() && d.u_dot.allFinite() && d.u_ddot.allFinite());
-    if (pending) {
-      EXPECT_EQ(mpc.failure(), WashoutFailure::late) << k;
-    }
-    late_seen |= mpc.failure() == WashoutFailure::late;
+    if (mpc.failure() != WashoutFailure::late) continue;
+    ++late_seen;
+    // A late tick's sample is the MPC's safe command: the critically damped decay to neutral
+    // (mpc.hpp), from the pose and rate of this very sample.
+    const Vec6 safe = (-w * w * (d.u - home) - 2.0 * w * d.u_dot)
+                          .cwiseMax(-params.acceleration_limit)
+                          .cwiseMin(params.acceleration_limit);
+    EXPECT_LT((d.u_ddot - safe).cwiseAbs().maxCoeff(), 1e-12) << k;
   }
-  EXPECT_EQ(late_seen, mpc.stats().late.load() > 0);
+  EXPECT_GT(late_seen, 0u);  // the first plan needs ~0.3 ms; ten unpaced steps take microseconds
+  EXPECT_EQ(late_seen, mpc.stats().late.load());
   // Reset (cueing starts again) and wait for every plan: nothing late from then on.
   const uint64_t late = mpc.stats().late.load();
   mpc.reset(trim);
