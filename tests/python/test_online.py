@@ -367,6 +367,10 @@ def test_an_mpc_solver_failure_falls_back_and_is_recorded(session_dir):
     events = [e for e in s.events if e["event"] == "washout_failure"]
     assert len(events) == w["failures"] and {e["reason"] for e in events} == {"failed"}
     _inside_the_envelope(p, [pk.decode_command(r.tobytes()) for r in s.commands])
+    # The session records the MPC's own parameters: the replay rebuilds it (no plan was late).
+    assert s.summary["settings"]["mpc"]["max_iterations"] == 1
+    again = replay_session(s)
+    assert again.tobytes() == s.commands.tobytes()
 
 
 _KILLED_SERVER = """

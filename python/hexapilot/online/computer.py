@@ -122,6 +122,8 @@ def make_computer(
         "washout": washout_kind(washout),
         "washout_fault": dict(washout_fault) if washout_fault else None,
     }
+    if isinstance(washout, _core.MPCWashout):
+        record["mpc"] = washout.to_dict()  # what a replay rebuilds the MPC from
     # What a replay needs to rebuild the computer: the platform itself, beside the caller's meta.
     record["meta"] = {"platform": platform.to_dict(), **dict(meta or {})}
     return _core.MotionComputer(
@@ -315,8 +317,8 @@ def replay_session(session, platform=None, controller=None, washout=None):
     controller : Controller, optional
         Default the platform's default controller (what ``serve`` runs).
     washout : ClassicalWashout or MPCWashout, optional
-        Default the session's (the platform's default washout, or MPCWashout's defaults for a
-        session that ran the MPC).
+        Default the session's (the platform's default washout, or the MPCWashout whose
+        parameters session.json's settings record under ``mpc``).
 
     Returns
     -------
@@ -329,7 +331,7 @@ def replay_session(session, platform=None, controller=None, washout=None):
     if platform is None:
         raise ValueError(f"{session.folder}: session.json names no platform; pass platform=")
     if washout is None and settings.get("washout") == "mpc":
-        washout = _core.MPCWashout()  # serve --washout mpc: MPCWashout's defaults
+        washout = _core.MPCWashout(**(settings.get("mpc") or {}))  # the session's MPC
     keys = {k: settings[k] for k in DEFAULT_SETTINGS if k in settings}
     fmt = keys.pop("format", "fgnetfdm")
     replay = make_replay(
