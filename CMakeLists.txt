@@ -24,25 +24,26 @@ include(GNUInstallDirs)
 # cpp/src/mpc.cpp only (no public header includes it). Its PyPI wheel ships the headers and the
 # CMake package under site-packages/cmeel.prefix: pyproject.toml lists it in the build
 # requirements, and here the Python environment's prefix is searched (or give one in
-# CMAKE_PREFIX_PATH). Its package also asks for cereal, for serialisation the dense solver does not
-# use: an empty target stands in when cereal is not installed.
-if(NOT proxsuite_DIR)
-  find_package(Python COMPONENTS Interpreter QUIET)
-  if(Python_EXECUTABLE)
-    execute_process(
-      COMMAND "${Python_EXECUTABLE}" -c
-              "import os, sys; print(next((os.path.join(p, 'cmeel.prefix') for p in sys.path if os.path.isdir(os.path.join(p, 'cmeel.prefix', 'lib', 'cmake', 'proxsuite'))), ''))"
-      OUTPUT_VARIABLE HEXAPILOT_CMEEL_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE)
-    if(HEXAPILOT_CMEEL_PREFIX)
-      list(APPEND CMAKE_PREFIX_PATH "${HEXAPILOT_CMEEL_PREFIX}")
-    endif()
+# CMAKE_PREFIX_PATH). Its vectorised component (PROXSUITE_VECTORIZE, on the SIMDe headers of the
+# cmeel-simde wheel, also a build requirement) is used: its scratch memory is then aligned to the
+# SIMD packets, which together with mpc.cpp's phased_solver makes a solve the same to the bit
+# whatever addresses the heap gives. Its package also asks for cereal, for serialisation the dense
+# solver does not use: an empty target stands in when cereal is not installed.
+find_package(Python COMPONENTS Interpreter QUIET)
+if(Python_EXECUTABLE)
+  execute_process(
+    COMMAND "${Python_EXECUTABLE}" -c
+            "import os, sys; print(next((os.path.join(p, 'cmeel.prefix') for p in sys.path if os.path.isdir(os.path.join(p, 'cmeel.prefix', 'lib', 'cmake', 'proxsuite'))), ''))"
+    OUTPUT_VARIABLE HEXAPILOT_CMEEL_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE)
+  if(HEXAPILOT_CMEEL_PREFIX)
+    list(APPEND CMAKE_PREFIX_PATH "${HEXAPILOT_CMEEL_PREFIX}")
   endif()
 endif()
 find_package(cereal CONFIG QUIET)
 if(NOT TARGET cereal::cereal)
   add_library(cereal::cereal INTERFACE IMPORTED)
 endif()
-find_package(proxsuite 0.8 CONFIG REQUIRED COMPONENTS proxsuite)
+find_package(proxsuite 0.8 CONFIG REQUIRED COMPONENTS proxsuite vectorized)
 
 # The core: Eigen and the standard library only, no Python.
 add_library(hexapilot_core STATIC
@@ -82,7 +83,7 @@ set_target_properties(hexapilot_core PROPERTIES EXPORT_NAME core OUTPUT_NAME hex
 # proxsuite only at build time: header-only, included by cpp/src/mpc.cpp alone, so the installed
 # package neither needs nor names it (BUILD_INTERFACE keeps it out of the exported link interface).
 target_link_libraries(hexapilot_core PUBLIC Eigen3::Eigen Threads::Threads
-                      PRIVATE $<BUILD_INTERFACE:proxsuite::proxsuite>)
+                      PRIVATE $<BUILD_INTERFACE:proxsuite::proxsuite-vectorized>)
 # -Wno-maybe-uninitialized: GCC 12 false positives inside its own AVX-512 intrinsics headers.
 target_compile_options(hexapilot_core PRIVATE -Wall -Wextra -Wpedantic -Werror -Wno-maybe-uninitialized)
 if(CMAKE_BUILD_TYPE STREQUAL "Release")

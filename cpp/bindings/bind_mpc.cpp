@@ -460,6 +460,18 @@ head : (3,) [m]
       "Each leg's reach ratio kappa (6,) at pose u and its gradient d kappa / d u (6, 6): the leg closes iff "
       "|kappa| <= 1 (mpc.hpp).");
   m.def(
+      "crank_angles",
+      [](const Platform& platform, const py::object& u) {
+        Vec6 beta;
+        Mat6 G;
+        if (!crank_angles(platform, as_vector<6>(u, "u"), beta, &G))
+          throw py::value_error("crank_angles: the pose u is outside the workspace (a leg cannot close)");
+        return py::make_tuple(vec(beta), rows(G));
+      },
+      py::arg("platform"), py::arg("u"),
+      "The crank angles beta (6,) [rad] at pose u and their gradient d beta / d u (6, 6) (mpc.hpp); "
+      "ValueError where a leg cannot close.");
+  m.def(
       "_head_motion_sample",
       [](const py::object& u, const py::object& ud, const py::object& udd, const py::object& head, double g) {
         Vec3 f, w;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <ctime>
 #include <proxsuite/proxqp/dense/dense.hpp>
@@ -42,6 +43,10 @@ constexpr double kRateBackoff = 1e-3;
 // max_iterations outer iterations.
 constexpr int kInnerIterations = 50;
 constexpr double kUnbounded = 1e20;  // an open bound of a QP row
+// ProxQP's factor storage this many bytes past a multiple of kSolverAlign (an AVX-512 packet, so
+// AVX's and SSE's too), looked for in up to kSolverTries solvers (phased_solver below).
+constexpr std::uintptr_t kSolverAlign = 64, kSolverPhase = 16;
+constexpr std::size_t kSolverTries = 32;
 // Pilot-frame rotation axis (roll, pitch, yaw) -> pose angle index (theta, phi, psi) - 3: roll is phi.
 constexpr int kAngleOf[3] = {1, 0, 2};
 
@@ -175,7 +180,7 @@ MpcSize mpc_size(const MpcParams& p) {
   const int b = std::max(p.block_steps, 1);
   s.blocks = 1 + (std::max(p.horizon_steps, 0) + b - 1) / b;
   s.variables = 6 * s.blocks + (p.workspace_constraints ? 12 : 0);
-  s.constraints = (p.workspace_constraints ? 8 : 2) * s.steps;
+  s.constraints = (p.workspace_constraints ? 14 : 2) * s.steps;
   s.horizon = p.control_period + p.horizon_steps * p.prediction_step;
   return s;
 }
@@ -246,6 +251,22 @@ Vec6 leg_reach(const Platform& platform, const Vec6& u, Mat6* gradient) {
   return kappa;
 }
 
+bool crank_angles(const Platform& platform, const Vec6& u, Vec6& beta, Mat6* gradient) {
+  Configuration c;
+  if (!inverse_kinematics(platform, u, c)) return false;
+  Mat36 A_un;
+  Mat3 A_vn;
+  for (int n = 0; n < kLegs; ++n) {
+    const LegState& leg = c.legs[n];
+    beta[n] = std::atan2(leg.sb, leg.cb);
+    if (gradient) {
+      leg_jacobian(c, n, A_un, A_vn);
+      gradient->row(n) = -(A_vn.partialPivLu().solve(A_un)).row(0);
+    }
+  }
+  return true;
+}
+
 void static_tilt(const Vec3& force, double gravity, double& theta, double& phi) {
   theta = -std::asin(std::clamp(force.x() / gravity, -1.0, 1.0));
   phi = std::asin(std::clamp(force.y() / (gravity * std::cos(theta)), -1.0, 1.0));
@@ -277,6 +298,9 @@ struct MpcWashout::Impl {
   double dt, g;
   Vec3 head;
   Vec6 home, ranges, alpha_scale;
+  // The cranks' rows: beta_n at home, the scale 1 / (half the travel between the stops), the
+  // travel from home to crank_angle_max (beta rising) and to crank_angle_min in that unit.
+  Vec6 home_beta, crank_scale, crank_up, crank_down;
   int per_solve;                    // samples per control period
   int N, nb, n, n_in, n_a;          // steps, blocks, variables (n_a accelerations, then 12 slacks), rows
   std::vector<double> tau, t_node;  // step lengths; node times (N + 1, t_node[0] = 0)
@@ -300,8 +324,10 @@ struct MpcWashout::Impl {
   Eigen::Matrix<double, kFilt, 1> e;
   long k = 0;  // samples since reset
   bool plan_valid = false;
-  RowMat plan_u, plan_ud, plan_a;                          // nodes (N + 1) x 6, steps N x 6 (absolute pose)
-  std::vector<Vec6> lin_u, lin_ud, lin_a;                  // linearisation trajectory: nodes, steps
+  RowMat plan_u, plan_ud, plan_a;  // nodes (N + 1) x 6, steps N x 6 (absolute pose)
+  // Eigen's allocator: 32-byte aligned like every other buffer here, so that vectorised code reading
+  // them does the same operations whatever the heap gives (a run reproduces to the bit).
+  std::vector<Vec6, Eigen::aligned_allocator<Vec6>> lin_u, lin_ud, lin_a;  // linearisation: nodes, steps
   Eigen::Matrix<double, Eigen::Dynamic, 3> aircraft_rate;  // per step, pilot frame (allocated in build)
   double rate_now[2] = {0.0, 0.0};                         // theta', phi' at the solve's start
   MpcCounters counters;
@@ -336,6 +362,11 @@ struct MpcWashout::Impl {
       throw std::invalid_argument("mpc: the platform has no workspace about home");
     const auto& th = vestibular::kThresholds;
     alpha_scale << th[0], th[1], th[2], th[4], th[3], th[5];  // theta'' ~ pitch, phi'' ~ roll [/s]
+    const Limits& lim = platform.limits();
+    home_beta = platform.home_crank_angles();
+    crank_scale.setConstant(2.0 / (lim.crank_angle_max - lim.crank_angle_min));
+    crank_up = crank_scale.cwiseProduct(Vec6::Constant(lim.crank_angle_max) - home_beta);
+    crank_down = crank_scale.cwiseProduct(home_beta - Vec6::Constant(lim.crank_angle_min));
     build();
     reset(Vec3(0.0, 0.0, g), Vec3::Zero());
   }
@@ -464,8 +495,7 @@ struct MpcWashout::Impl {
         lb[6 * b + i] = -L, ub[6 * b + i] = L;
       }
     lb.tail(n - n_a).setZero(), ub.tail(n - n_a).setConstant(kUnbounded);
-    qp = std::make_unique<pq::dense::QP<double>>(n, 0, n_in, true, pq::HessianType::Dense,
-                                                 pq::DenseBackend::PrimalDualLDLT);
+    qp = phased_solver(n, n_in);
     qp->settings.eps_abs = p.tolerance;
     qp->settings.eps_rel = 0.0;
     qp->settings.max_iter = p.max_iterations;
@@ -475,6 +505,36 @@ struct MpcWashout::Impl {
     qp->settings.initial_guess = pq::InitialGuessStatus::WARM_START_WITH_PREVIOUS_RESULT;
     qp->init(H, gq, proxsuite::nullopt, proxsuite::nullopt, C, lq, uq, lb, ub);
     box_l = lb, box_u = ub;
+  }
+
+  // A ProxQP dense solver whose LDLT factor starts at the same phase of the SIMD packets in every
+  // solver made. proxsuite 0.8 asks for only 16-byte alignment of that storage (its
+  // SimdAlignedSystemAlloc's min_align is the smaller of alignof(max_align_t) and the SIMD width,
+  // not the larger), so with 32-byte AVX packets the factor's columns started at either phase as
+  // the heap gave, the vectorised loops over them peeled differently, and the same QP differed in
+  // its last bits from one solver to the next; the closed loop amplified that (two runs of one
+  // input 0.06 apart after 5 s). glibc gives a large block by mmap at 16 bytes past a page and a
+  // small one from the heap at any multiple of 16, so the phase both can give, 16 bytes past a
+  // 64-byte boundary, is the one asked for. The solver is made again (the earlier ones kept
+  // meanwhile, so that the heap hands out another block) until its factor has that phase; every
+  // column then has it (proxsuite rounds the columns' stride up to whole packets). With another
+  // allocator that never gives it, the last solver is kept: as accurate, not bit-identical.
+  static std::unique_ptr<pq::dense::QP<double>> make_solver(int n, int n_in) {
+    return std::make_unique<pq::dense::QP<double>>(n, 0, n_in, true, pq::HessianType::Dense,
+                                                   pq::DenseBackend::PrimalDualLDLT);
+  }
+  static bool factor_in_phase(const pq::dense::QP<double>& q) {
+    return reinterpret_cast<std::uintptr_t>(q.work.ldl.ld_col().data()) % kSolverAlign == kSolverPhase;
+  }
+  static std::unique_ptr<pq::dense::QP<double>> phased_solver(int n, int n_in) {
+    std::vector<std::unique_ptr<pq::dense::QP<double>>> tried;
+    auto q = make_solver(n, n_in);
+    while (!factor_in_phase(*q) && tried.size() < kSolverTries) {
+      tried.push_back(std::move(q));
+      const auto pad = std::make_unique<char[]>(16 * tried.size());  // moves the heap on
+      q = make_solver(n, n_in);
+    }
+    return q;
   }
 
   // The constraint rows and bounds for the state x0v: the legs' reach linearised about lin_u, the
@@ -499,6 +559,8 @@ struct MpcWashout::Impl {
           uq[row + r] = km - c0[r];
         }
         row += 6;
+        crank_rows(row, j, F, ul);
+        row += 6;
       }
       // theta' (index 3) against the aircraft's pitch rate, phi' (4) against its roll rate; a rate
       // outside the band at the start is given kRateRecovery to come back.
@@ -515,6 +577,28 @@ struct MpcWashout::Impl {
         uq[row] = hi - f;
         ++row;
       }
+    }
+  }
+
+  // Node j + 1's crank rows from `row`: beta_n linearised about ul, in units of the crank's travel
+  // (crank_scale), within km of it towards each stop; F the state's free response at the node. Where
+  // ul is beyond the legs' reach the rows are open (the reach rows bring the plan back).
+  void crank_rows(int row, int j, const Vec6& F, const Vec6& ul) {
+    const double km = 1.0 - p.workspace_margin;
+    Mat6 grad;
+    Vec6 beta;
+    if (!crank_angles(platform, ul, beta, &grad)) {
+      C.block(row, 0, 6, n).setZero();
+      lq.segment<6>(row).setConstant(-kUnbounded), uq.segment<6>(row).setConstant(kUnbounded);
+      return;
+    }
+    grad = crank_scale.asDiagonal() * grad;
+    C.block(row, 0, 6, n_a).noalias() = grad * Gam_u.middleRows(6 * j, 6);
+    const Vec6 c0 = crank_scale.cwiseProduct(beta - home_beta) + grad * (F + home - ul);
+    for (int r = 0; r < 6; ++r) {
+      C(row + r, n_a + r) = -1.0, C(row + r, n_a + 6 + r) = 1.0;
+      lq[row + r] = -km * crank_down[r] - c0[r];
+      uq[row + r] = km * crank_up[r] - c0[r];
     }
   }
 
@@ -604,11 +688,16 @@ struct MpcWashout::Impl {
   }
 
   // Whether the solve can start: every leg within 1 - margin / 2 (the soft bound's penalty brings a
-  // leg a little beyond 1 - margin back; further out, the start is outside the constraints).
+  // leg a little beyond 1 - margin back; further out, the start is outside the constraints) and
+  // every crank within its stops.
   bool start_inside() {
     rate_now[0] = ud[3], rate_now[1] = ud[4];
     if (!p.workspace_constraints) return true;
-    return leg_reach(platform, u).cwiseAbs().maxCoeff() <= 1.0 - 0.5 * p.workspace_margin;
+    if (!(leg_reach(platform, u).cwiseAbs().maxCoeff() <= 1.0 - 0.5 * p.workspace_margin)) return false;
+    Vec6 beta;
+    const Limits& lim = platform.limits();
+    return crank_angles(platform, u, beta) && beta.minCoeff() >= lim.crank_angle_min &&
+           beta.maxCoeff() <= lim.crank_angle_max;
   }
 
   void fallback() {
@@ -702,6 +791,7 @@ struct MpcWashout::Impl {
     rec_force = o.rec_force, rec_rate = o.rec_rate, rec_samples = o.rec_samples;
     last_status = o.last_status, trace = o.trace;
     qp->results.x = o.qp->results.x, qp->results.y = o.qp->results.y, qp->results.z = o.qp->results.z;
+    qp->results.info = o.qp->results.info;  // the proximal parameters the warm start goes on from
   }
 
   // The Washout interface's step: the reference of `current`, then `next` (null: finish).

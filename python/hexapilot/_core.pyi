@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['Adaptation', 'CANAL', 'CHANNELS', 'COMMAND_PACKET_SIZE', 'ClassicalWashout', 'Controller', 'CueingPipeline', 'ENVELOPE_LIMITS', 'FAULT_CAUSES', 'FGNETFDM_SIZE', 'ForwardKinematicsError', 'HOST_PACKET_SIZE', 'LegMargins', 'Limits', 'MOTION_STATES', 'MPCStepper', 'MPCWashout', 'MotionComputer', 'MotionReplay', 'OTOLITH', 'PACKET_REASONS', 'POSE_AXES', 'ParameterError', 'Pilot', 'Platform', 'Preset', 'SingularConfigurationError', 'THRESHOLDS', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'canal_state_space', 'controller_names', 'cost_weights', 'cueing_metrics', 'decode_command_packet', 'estimate_count', 'gene_names', 'head_motion', 'leg_reach', 'loop_defaults', 'motion_settings_defaults', 'otolith_state_space', 'parse_fgnetfdm', 'parse_host_packet', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'perceive', 'simd_info', 'trajectory', 'workspace_ranges']
+__all__: list[str] = ['Adaptation', 'CANAL', 'CHANNELS', 'COMMAND_PACKET_SIZE', 'ClassicalWashout', 'Controller', 'CueingPipeline', 'ENVELOPE_LIMITS', 'FAULT_CAUSES', 'FGNETFDM_SIZE', 'ForwardKinematicsError', 'HOST_PACKET_SIZE', 'LegMargins', 'Limits', 'MOTION_STATES', 'MPCStepper', 'MPCWashout', 'MotionComputer', 'MotionReplay', 'OTOLITH', 'PACKET_REASONS', 'POSE_AXES', 'ParameterError', 'Pilot', 'Platform', 'Preset', 'SingularConfigurationError', 'THRESHOLDS', 'Trajectory', 'WorkspaceError', 'adaptation_gene_bounds', 'canal_state_space', 'controller_names', 'cost_weights', 'crank_angles', 'cueing_metrics', 'decode_command_packet', 'estimate_count', 'gene_names', 'head_motion', 'leg_reach', 'loop_defaults', 'motion_settings_defaults', 'otolith_state_space', 'parse_fgnetfdm', 'parse_host_packet', 'payload_parameter_names', 'payload_parameters', 'payload_regressor', 'perceive', 'simd_info', 'trajectory', 'workspace_ranges']
 class WorkspaceError(ValueError):
     """
     A pose outside the workspace: the message names the leg(s) and by how much the loop fails to close.
@@ -1251,6 +1251,10 @@ def controller_names() -> list[str]:
 def cost_weights(platform: Platform) -> numpy.ndarray:
     """
     The weights w_n of Eq. 39: [1, 1, 1, r, r, r] with r the platform radius [m].
+    """
+def crank_angles(platform: Platform, u: typing.Any) -> tuple[numpy.ndarray, numpy.ndarray]:
+    """
+    The crank angles beta (6,) [rad] at pose u and their gradient d beta / d u (6, 6) (mpc.hpp); ValueError where a leg cannot close.
     """
 def cueing_metrics(dt: typing.SupportsFloat | typing.SupportsIndex, perceived_aircraft: typing.Any, perceived_platform: typing.Any, u: typing.Any, home: typing.Any, ranges: typing.Any, tau: typing.Any, ok: bool) -> dict:
     """

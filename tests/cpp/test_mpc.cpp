@@ -8,6 +8,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "common.hpp"
 #include "hexapilot/cueing.hpp"
@@ -54,8 +55,8 @@ TEST(Mpc, ParametersAreValidatedNamingTheField) {
   p = MpcParams(), p.horizon_steps = 60;
   EXPECT_NE(error_of(p).find("mpc.horizon_steps"), std::string::npos) << error_of(p);
   EXPECT_NE(error_of(p).find("budget"), std::string::npos) << error_of(p);
-  p.horizon_steps = 30, p.block_steps = 2;  // the same horizon at twice the step, inputs held over two
-  p.prediction_step = 0.05;
+  p.horizon_steps = 20, p.block_steps = 2;  // 1.5 s in 20 steps, inputs held over two: 21 nodes
+  p.prediction_step = 0.075;
   EXPECT_EQ(error_of(p), "");
   p = MpcParams(), p.horizon_steps = 60, p.prediction_step = 0.025;  // 1.5 s in 60 steps: refused
   EXPECT_NE(error_of(p).find("mpc.horizon_steps"), std::string::npos) << error_of(p);
@@ -108,6 +109,42 @@ void path(double t, Vec6& u, Vec6& ud, Vec6& udd) {
     udd[i] = -A * w * w * std::sin(w * t + i);
   }
   u[2] += 0.35;
+}
+
+// The crank angles against inverse kinematics read independently (atan2 of each leg's crank), and
+// their gradient against central differences, on random poses of both presets.
+TEST(Mpc, CrankAnglesAndTheirGradientMatchFiniteDifferences) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  for (const Params& par : {preset("prototype").params, preset("full_scale").params}) {
+    const Platform p(par);
+    const AxisRanges wr = workspace_ranges(p);
+    int checked = 0;
+    for (int trial = 0; trial < 200; ++trial) {
+      Vec6 u = par.home_pose;
+      for (int i = 0; i < 6; ++i) u[i] += 0.5 * uni(rng) * std::min(-wr(i, 0), wr(i, 1));
+      Vec6 beta;
+      Mat6 grad;
+      Configuration c;
+      if (!inverse_kinematics(p, u, c)) {
+        EXPECT_FALSE(crank_angles(p, u, beta, &grad));
+        continue;
+      }
+      ASSERT_TRUE(crank_angles(p, u, beta, &grad));
+      for (int n = 0; n < kLegs; ++n) EXPECT_NEAR(beta[n], std::atan2(c.legs[n].sb, c.legs[n].cb), 1e-14);
+      const double h = 1e-6;
+      for (int i = 0; i < 6; ++i) {
+        Vec6 up = u, um = u, bp, bm;
+        up[i] += h, um[i] -= h;
+        ASSERT_TRUE(crank_angles(p, up, bp) && crank_angles(p, um, bm));
+        const Vec6 fd = (bp - bm) / (2 * h);
+        EXPECT_LT((fd - grad.col(i)).cwiseAbs().maxCoeff(), 1e-6 * std::max(1.0, fd.cwiseAbs().maxCoeff()))
+            << "axis " << i;
+      }
+      ++checked;
+    }
+    EXPECT_GT(checked, 100);
+  }
 }
 
 TEST(Mpc, HeadMotionMatchesFiniteDifferencesOfTheHeadPointsPath) {
@@ -333,6 +370,13 @@ TEST(Mpc, SmallWorkspaceConstraintsHold) {
       const Vec6 u = r.s.u.row(k).transpose();
       ASSERT_TRUE(inverse_kinematics(p, u, c)) << "sample " << k << ": " << u.transpose();
       peak = std::max(peak, leg_reach(p, u).cwiseAbs().maxCoeff());
+      // Every crank within its stops (the rows keep 1 - margin of the travel; the soft bound is
+      // passed by a little at most, the stop never).
+      for (int n = 0; n < kLegs; ++n) {
+        const double beta = std::atan2(c.legs[n].sb, c.legs[n].cb);
+        EXPECT_GE(beta, p.limits().crank_angle_min) << "sample " << k << " leg " << n;
+        EXPECT_LE(beta, p.limits().crank_angle_max) << "sample " << k << " leg " << n;
+      }
     }
     // The soft bound 1 - margin is passed by a little at most (0.980 measured against 0.95 on the
     // prototype), the workspace's edge never.
@@ -361,20 +405,40 @@ TEST(Mpc, WashoutInterfaceMatchesTheSeriesAndClones) {
   for (int k = 0; k + 1 < n; ++k) {
     if (k == 200) copy = w.clone();
     ASSERT_EQ(w.step(sample(k + 1), d), StageStatus::ok);
-    EXPECT_LT((Vec6(d.u) - Vec6(r.s.u.row(k).transpose())).cwiseAbs().maxCoeff(), 1e-9) << k;
-    EXPECT_LT((Vec6(d.u_ddot) - Vec6(r.s.u_ddot.row(k).transpose())).cwiseAbs().maxCoeff(), 1e-6) << k;
+    EXPECT_EQ((Vec6(d.u) - Vec6(r.s.u.row(k).transpose())).cwiseAbs().maxCoeff(), 0.0) << k;
+    EXPECT_EQ((Vec6(d.u_ddot) - Vec6(r.s.u_ddot.row(k).transpose())).cwiseAbs().maxCoeff(), 0.0) << k;
   }
   ASSERT_EQ(w.finish(d), StageStatus::ok);
   EXPECT_EQ(w.finish(d), StageStatus::finished);
   AircraftSample bad = sample(0);
   bad.force[1] = NAN;
-  // The clone carries on as the original from sample 200: the same state and warm start, but a
-  // fresh solver (its proximal parameters start anew): each plan within the solver's tolerance, the
-  // pose (their integral) within 1e-3 over two seconds.
+  // The clone carries on as the original from sample 200: the same state, warm start and proximal
+  // parameters, so the same plans to the bit (the solvers' factors at the same phase, mpc.cpp).
   for (int k = 200; k + 1 < n; ++k) {
     EXPECT_EQ(copy->step(bad, d), StageStatus::non_finite_input);  // refused, state unchanged
     ASSERT_EQ(copy->step(sample(k + 1), d), StageStatus::ok);
-    EXPECT_LT((Vec6(d.u) - Vec6(r.s.u.row(k).transpose())).cwiseAbs().maxCoeff(), 1e-3) << k;
+    EXPECT_EQ((Vec6(d.u) - Vec6(r.s.u.row(k).transpose())).cwiseAbs().maxCoeff(), 0.0) << k;
+  }
+}
+
+// Two runs of the same MPC on the same input are the same to the bit, whatever the heap's state
+// between them: the solver's memory lands elsewhere each time, and vectorised loops that peel to
+// the data's alignment would sum in another order (mpc.cpp, phased_solver; before it, runs of this
+// input differed from the 27th solve on).
+TEST(Mpc, RunsAreReproducibleToTheBit) {
+  const Platform p(preset("full_scale"));
+  const MpcParams mp;
+  const double dt = 0.002;
+  const int n = 1500;
+  const SeriesRun a = run_smooth(p, mp, dt, n, 1.0);
+  std::vector<std::unique_ptr<char[]>> shift;
+  for (int i = 1; i <= 4; ++i) {
+    shift.emplace_back(new char[16 * i + 8]);
+    run_smooth(p, mp, 0.01, 300 * i, 4.0);  // other solvers made and freed between the runs
+    const SeriesRun b = run_smooth(p, mp, dt, n, 1.0);
+    ASSERT_EQ(a.s.u.rows(), b.s.u.rows());
+    EXPECT_EQ((a.s.u - b.s.u).cwiseAbs().maxCoeff(), 0.0) << i;
+    EXPECT_EQ((a.s.u_ddot - b.s.u_ddot).cwiseAbs().maxCoeff(), 0.0) << i;
   }
 }
 
@@ -396,11 +460,9 @@ TEST(Mpc, IsThePipelinesWashoutOnBothPresets) {
     ASSERT_TRUE(run.started) << name;
     EXPECT_EQ(run.status, RunStatus::ok) << name << ": " << run.message;
     ASSERT_EQ(out.u_d.rows(), n);
-    // The pipeline runs a clone of the washout: the same plan within the solver's tolerance over
-    // the first 0.1 s. Not over the whole run: two runs of the same MPC on the same input are not
-    // reproducible to the bit (seen as this test passing alone and failing beside others, up to
-    // 0.06 apart after 5 s on the full-scale preset): an open defect (docs/cueing.md).
-    EXPECT_LT((out.u_d.topRows(50) - r.s.u.topRows(50)).cwiseAbs().maxCoeff(), 1e-6) << name;
+    // The pipeline runs a clone of the washout, made before its first solve: the same plans to the
+    // bit as the series run's own washout.
+    EXPECT_EQ((out.u_d - r.s.u).cwiseAbs().maxCoeff(), 0.0) << name;
     for (int k = 0; k < n; k += 50) {
       Configuration c;
       EXPECT_TRUE(inverse_kinematics(p, Vec6(out.u.row(k).transpose()), c)) << name << " k=" << k;

@@ -32,12 +32,17 @@
 //              that node, within +-(1 - workspace_margin); soft, with an exact (L1) penalty on a
 //              slack per leg, so that the QP is always feasible and the bound holds whenever it can
 //              (the tilt-rate rows can conflict with it after a violent input);
+//   cranks:    each crank angle beta_n(u) (crank_angles below), linearised the same way, within
+//              1 - workspace_margin of its travel from home to each stop (Limits, the envelope's
+//              crank-angle share, envelope.hpp), soft on the same slacks; the legs' reach alone let
+//              plans reach poses where the cranks were past their stops and the loop singular;
 //   tilt rate: theta' and phi' within [min(0, w_a) - tilt_rate_limit, max(0, w_a) + tilt_rate_limit],
 //              w_a the aircraft's pitch (roll) rate: a rotation the aircraft does not make stays
 //              below the rotation threshold, any share of the aircraft's own rotation is allowed
 //              (a rate outside the band at a solve's start, after a safe command, is given 0.5 s
 //              to come back).
-// A solve starts only from inside: a leg beyond 1 - workspace_margin / 2 is an infeasible start.
+// A solve starts only from inside: a leg beyond 1 - workspace_margin / 2 or a crank past its stop is
+// an infeasible start.
 // Structure: the first step is one control period T_c (what is applied before the next solve),
 // then horizon_steps steps of prediction_step, the inputs after the first held over block_steps
 // steps each (move blocking). The QP is condensed (the inputs are its only variables): its Hessian
@@ -93,7 +98,8 @@ struct MpcParams {
   // a bound on the speed between the nodes where the workspace is checked.
   Vec6 acceleration_limit = (Vec6() << 5, 5, 5, 3, 3, 3).finished();
   bool workspace_constraints = true;  // false: an unbounded workspace (for tests and studies)
-  double workspace_margin = 0.05;     // |kappa_n| <= 1 - margin, in (0, 1) [-]
+  double workspace_margin =
+      0.05;  // |kappa_n| and each crank's share of its travel <= 1 - margin, in (0, 1) [-]
   // The classical washout's (WashoutParams), below the roll and pitch thresholds [rad/s], > 0.
   double tilt_rate_limit = WashoutParams().tilt_rate_limit;
   // The aircraft's future: false holds the current sample over the horizon; true uses the future
@@ -111,12 +117,12 @@ struct MpcSize {
   int steps;        // prediction steps (the first of T_c, then horizon_steps)
   int blocks;       // input blocks
   int variables;    // 6 per block, and 12 slacks of the legs' rows (with workspace_constraints)
-  int constraints;  // 6 legs and 2 tilt rates per node, and the 12 slacks' bounds
+  int constraints;  // 6 legs' reach, 6 cranks and 2 tilt rates per node
   double horizon;   // [s]
 };
 MpcSize mpc_size(const MpcParams& p);
 constexpr int kMpcMaxVariables = 120;    // 20 input blocks
-constexpr int kMpcMaxConstraints = 320;  // 40 nodes
+constexpr int kMpcMaxConstraints = 320;  // 22 nodes
 
 // Throws std::invalid_argument naming the field, e.g. "mpc.jerk_weight_x must be >= 0, got -1", or
 // "mpc.horizon_steps: 40 steps of 1 make 246 QP variables, more than the 120 the 2 ms solve budget
@@ -233,6 +239,11 @@ class MpcWashout final : public Washout {
 // closes (inverse kinematics exists) iff |kappa_n| <= 1; +-1 where the crank tip's circle just
 // touches the rod's sphere (stretched or folded). `gradient` (optional): d kappa_n / d u, row n.
 Vec6 leg_reach(const Platform& platform, const Vec6& u, Mat6* gradient = nullptr);
+
+// The crank angles beta_n at pose u (inverse kinematics) and, optionally, d beta_n / d u (row n:
+// the beta row of -A_vn^-1 A_un, Eq. 20, the same map that takes u_dot to beta_dot). Returns false
+// (beta and gradient untouched) where some leg cannot close.
+bool crank_angles(const Platform& platform, const Vec6& u, Vec6& beta, Mat6* gradient = nullptr);
 
 // The static tilt whose gravity the head feels along f (the trim's tilt coordination):
 // theta = -asin(f_x / g), phi = asin(f_y / (g cos theta)), each ratio clipped to [-1, 1] [rad].
