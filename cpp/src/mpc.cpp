@@ -324,10 +324,8 @@ struct MpcWashout::Impl {
   Eigen::Matrix<double, kFilt, 1> e;
   long k = 0;  // samples since reset
   bool plan_valid = false;
-  RowMat plan_u, plan_ud, plan_a;  // nodes (N + 1) x 6, steps N x 6 (absolute pose)
-  // Eigen's allocator: 32-byte aligned like every other buffer here, so that vectorised code reading
-  // them does the same operations whatever the heap gives (a run reproduces to the bit).
-  std::vector<Vec6, Eigen::aligned_allocator<Vec6>> lin_u, lin_ud, lin_a;  // linearisation: nodes, steps
+  RowMat plan_u, plan_ud, plan_a;                          // nodes (N + 1) x 6, steps N x 6 (absolute pose)
+  std::vector<Vec6> lin_u, lin_ud, lin_a;                  // linearisation trajectory: nodes, steps
   Eigen::Matrix<double, Eigen::Dynamic, 3> aircraft_rate;  // per step, pilot frame (allocated in build)
   double rate_now[2] = {0.0, 0.0};                         // theta', phi' at the solve's start
   MpcCounters counters;
