@@ -37,11 +37,11 @@ TEST(ThreadedMpcWashout, ItsThreadGivesTheSameReferencesAsSolvingInTheCallersThr
     const AircraftSample s = sample(k * dt, g);
     ASSERT_EQ(threaded.step(s, a), StageStatus::ok);
     ASSERT_EQ(inline_.step(s, b), StageStatus::ok);
-    // Within rounding, not to the bit: the MPC's solves round differently with the heap's layout
-    // (docs/cueing.md's open defect), and the two solvers live at different addresses.
-    ASSERT_LT((a.u - b.u).cwiseAbs().maxCoeff(), 1e-12) << k;
-    ASSERT_LT((a.u_dot - b.u_dot).cwiseAbs().maxCoeff(), 1e-10) << k;
-    ASSERT_LT((a.u_ddot - b.u_ddot).cwiseAbs().maxCoeff(), 1e-8) << k;
+    // To the bit: the two solvers live at different addresses, which does not change a solve
+    // (docs/cueing.md, "Reproducible to the bit").
+    ASSERT_EQ((a.u - b.u).cwiseAbs().maxCoeff(), 0.0) << k;
+    ASSERT_EQ((a.u_dot - b.u_dot).cwiseAbs().maxCoeff(), 0.0) << k;
+    ASSERT_EQ((a.u_ddot - b.u_ddot).cwiseAbs().maxCoeff(), 0.0) << k;
     ASSERT_EQ(threaded.failure(), WashoutFailure::none) << k;
   }
   const int per = static_cast<int>(std::lround(params.control_period / dt));
